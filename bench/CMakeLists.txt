@@ -1,0 +1,1 @@
+# bench/: benchmarks (Google Benchmark or table-printing binaries); see docs/benchmarks.md.

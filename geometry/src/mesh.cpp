@@ -1,0 +1,168 @@
+#include <inhabit/geometry/error.hpp>
+#include <inhabit/geometry/mesh.hpp>
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <unordered_set>
+
+namespace inhabit::geometry {
+
+AABB TriangleMesh::bounds() const
+{
+    AABB b;
+    for (const auto& v : vertices) {
+        b.extend(v);
+    }
+    return b;
+}
+
+void TriangleMesh::append(const TriangleMesh& other)
+{
+    const int offset = static_cast<int>(vertices.size());
+    vertices.insert(vertices.end(), other.vertices.begin(), other.vertices.end());
+    faces.reserve(faces.size() + other.faces.size());
+    for (const auto& f : other.faces) {
+        faces.emplace_back(f.array() + offset);
+    }
+}
+
+void TriangleMesh::transform(const Eigen::Isometry3d& t)
+{
+    for (auto& v : vertices) {
+        v = t * v;
+    }
+}
+
+void TriangleMesh::scale(double s)
+{
+    for (auto& v : vertices) {
+        v *= s;
+    }
+}
+
+double TriangleMesh::surface_area() const
+{
+    double a = 0.0;
+    for (const auto& f : faces) {
+        a += 0.5 * (vertices[f[1]] - vertices[f[0]]).cross(vertices[f[2]] - vertices[f[0]]).norm();
+    }
+    return a;
+}
+
+void validate_mesh(const TriangleMesh& mesh, const std::string& what)
+{
+    for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+        if (!mesh.vertices[i].allFinite()) {
+            throw GeometryError(fmt::format("{}: vertex {} is not finite ({}, {}, {})", what, i,
+                                            mesh.vertices[i].x(), mesh.vertices[i].y(),
+                                            mesh.vertices[i].z()));
+        }
+    }
+    const int n = static_cast<int>(mesh.vertices.size());
+    for (std::size_t i = 0; i < mesh.faces.size(); ++i) {
+        const auto& f = mesh.faces[i];
+        if ((f.array() < 0).any() || (f.array() >= n).any()) {
+            throw GeometryError(
+                fmt::format("{}: triangle {} indexes vertex ({}, {}, {}) but the mesh has {} vertices", what,
+                            i, f[0], f[1], f[2], n));
+        }
+    }
+}
+
+MeshCleanReport clean_mesh(TriangleMesh& mesh, double area_epsilon)
+{
+    MeshCleanReport report;
+    struct KeyHash {
+        std::size_t operator()(const std::array<int, 3>& k) const
+        {
+            return std::hash<long long>()((static_cast<long long>(k[0]) * 73856093LL) ^
+                                          (static_cast<long long>(k[1]) * 19349663LL) ^
+                                          (static_cast<long long>(k[2]) * 83492791LL));
+        }
+    };
+    std::unordered_set<std::array<int, 3>, KeyHash> seen;
+    seen.reserve(mesh.faces.size());
+    std::vector<Eigen::Vector3i> kept;
+    kept.reserve(mesh.faces.size());
+    for (const auto& f : mesh.faces) {
+        const double area2 = (mesh.vertices[f[1]] - mesh.vertices[f[0]])
+                                 .cross(mesh.vertices[f[2]] - mesh.vertices[f[0]])
+                                 .norm();
+        if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2] || !(0.5 * area2 > area_epsilon)) {
+            ++report.degenerate_removed;
+            continue;
+        }
+        std::array<int, 3> key{f[0], f[1], f[2]};
+        std::sort(key.begin(), key.end());
+        if (!seen.insert(key).second) {
+            ++report.duplicates_removed;
+            continue;
+        }
+        kept.push_back(f);
+    }
+    mesh.faces = std::move(kept);
+
+    std::vector<int> remap(mesh.vertices.size(), -1);
+    std::vector<Eigen::Vector3d> vertices;
+    vertices.reserve(mesh.vertices.size());
+    for (auto& f : mesh.faces) {
+        for (int k = 0; k < 3; ++k) {
+            int& r = remap[static_cast<std::size_t>(f[k])];
+            if (r < 0) {
+                r = static_cast<int>(vertices.size());
+                vertices.push_back(mesh.vertices[static_cast<std::size_t>(f[k])]);
+            }
+            f[k] = r;
+        }
+    }
+    report.unreferenced_vertices = mesh.vertices.size() - vertices.size();
+    mesh.vertices = std::move(vertices);
+    return report;
+}
+
+TriangleMesh make_box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi)
+{
+    TriangleMesh m;
+    for (int i = 0; i < 8; ++i) {
+        m.vertices.emplace_back((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(),
+                                (i & 4) ? hi.z() : lo.z());
+    }
+    // Two triangles per face, counter-clockwise seen from outside.
+    const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                             {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    for (const auto& q : quads) {
+        m.faces.emplace_back(q[0], q[1], q[2]);
+        m.faces.emplace_back(q[0], q[2], q[3]);
+    }
+    return m;
+}
+
+TriangleMesh make_cylinder(const Eigen::Vector3d& base, double radius, double height, int segments)
+{
+    TriangleMesh m;
+    segments = std::max(segments, 3);
+    for (int i = 0; i < segments; ++i) {
+        const double a = 2.0 * std::numbers::pi * i / segments;
+        const Eigen::Vector3d d(radius * std::cos(a), radius * std::sin(a), 0.0);
+        m.vertices.push_back(base + d);
+        m.vertices.push_back(base + d + Eigen::Vector3d(0, 0, height));
+    }
+    const int bottom = static_cast<int>(m.vertices.size());
+    m.vertices.push_back(base);
+    m.vertices.push_back(base + Eigen::Vector3d(0, 0, height));
+    for (int i = 0; i < segments; ++i) {
+        const int j = (i + 1) % segments;
+        const int b0 = 2 * i, t0 = 2 * i + 1, b1 = 2 * j, t1 = 2 * j + 1;
+        m.faces.emplace_back(b0, b1, t1);
+        m.faces.emplace_back(b0, t1, t0);
+        m.faces.emplace_back(bottom, b1, b0);
+        m.faces.emplace_back(bottom + 1, t0, t1);
+    }
+    return m;
+}
+
+} // namespace inhabit::geometry

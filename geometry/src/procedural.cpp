@@ -1,0 +1,162 @@
+#include <inhabit/geometry/procedural.hpp>
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+namespace inhabit::geometry {
+
+namespace {
+
+class Rng {
+public:
+    explicit Rng(std::uint64_t seed) : engine_(seed) {}
+    double uniform(double lo, double hi)
+    {
+        return lo + (hi - lo) * static_cast<double>(engine_() >> 11) * 0x1.0p-53;
+    }
+    int integer(int lo, int hi)
+    {
+        return lo + static_cast<int>(engine_() % static_cast<std::uint64_t>(hi - lo + 1));
+    }
+    std::uint64_t next() { return engine_(); }
+
+private:
+    std::mt19937_64 engine_;
+};
+
+/// A placed footprint: centre, half extents, yaw. Overlap by the separating axis theorem.
+struct OrientedRect {
+    Eigen::Vector2d c;
+    Eigen::Vector2d h;
+    double yaw;
+    std::array<Eigen::Vector2d, 2> axes() const
+    {
+        return {Eigen::Vector2d(std::cos(yaw), std::sin(yaw)),
+                Eigen::Vector2d(-std::sin(yaw), std::cos(yaw))};
+    }
+};
+
+bool overlaps(const OrientedRect& a, const OrientedRect& b, double gap)
+{
+    const auto aa = a.axes(), ba = b.axes();
+    const Eigen::Vector2d d = b.c - a.c;
+    for (const auto& axis : {aa[0], aa[1], ba[0], ba[1]}) {
+        const double ra =
+            (a.h.x() + gap / 2) * std::abs(aa[0].dot(axis)) + (a.h.y() + gap / 2) * std::abs(aa[1].dot(axis));
+        const double rb =
+            (b.h.x() + gap / 2) * std::abs(ba[0].dot(axis)) + (b.h.y() + gap / 2) * std::abs(ba[1].dot(axis));
+        if (std::abs(d.dot(axis)) > ra + rb) {
+            return false;
+        }
+    }
+    return true;
+}
+
+SceneObject place(FurnitureType type, std::uint64_t seed, const std::string& id, const Eigen::Vector2d& xy,
+                  double yaw, FurnitureParams params = {})
+{
+    FurnitureModel model = make_furniture(type, seed, params);
+    SceneObject o;
+    o.id = id;
+    o.category = category_of(type);
+    o.interactable = default_interactable(o.category);
+    o.transform =
+        Eigen::Translation3d(xy.x(), xy.y(), 0.0) * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
+    o.mesh = std::move(model.mesh);
+    o.mesh.transform(o.transform);
+    o.source = fmt::format("procedural:{}?seed={}", to_string(type), seed);
+    return o;
+}
+
+Polygon2 rect(double x0, double y0, double x1, double y1)
+{
+    return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+}
+
+void add_walls(Scene& s, const Polygon2& floor, double height, std::uint64_t door_choice)
+{
+    constexpr double t = 0.1;
+    // Wall centre line outside the floor outline, so the floor keeps its size.
+    const double x0 = floor[0].x() - t / 2, y0 = floor[0].y() - t / 2, x1 = floor[2].x() + t / 2,
+                 y1 = floor[2].y() + t / 2;
+    const Polygon2 line = rect(x0, y0, x1, y1);
+    const int seg = static_cast<int>(door_choice % 4);
+    const double len =
+        (line[static_cast<std::size_t>((seg + 1) % 4)] - line[static_cast<std::size_t>(seg)]).norm();
+    SceneObject walls;
+    walls.id = "walls";
+    walls.category = Category::room;
+    walls.mesh = make_walls(line, true, t, height, {{seg, len / 2, 0.9}});
+    walls.source = "procedural:walls";
+    s.objects.push_back(std::move(walls));
+}
+
+} // namespace
+
+Scene generate_room(std::uint64_t seed, const ProceduralRoomConfig& cfg)
+{
+    Rng rng(seed);
+    Scene s;
+    s.name = fmt::format("procedural_{}", seed);
+    const double ex = rng.uniform(cfg.min_extent, cfg.max_extent),
+                 ey = rng.uniform(cfg.min_extent, cfg.max_extent);
+    std::vector<OrientedRect> placed;
+    for (const auto& [type, max_count] : cfg.max_counts) {
+        const int count = rng.integer(0, std::max(0, max_count));
+        for (int k = 0; k < count; ++k) {
+            const std::uint64_t piece_seed = rng.next();
+            const FurnitureModel model = make_furniture(type, piece_seed);
+            for (int attempt = 0; attempt < cfg.attempts; ++attempt) {
+                const OrientedRect r{{rng.uniform(-ex / 2, ex / 2), rng.uniform(-ey / 2, ey / 2)},
+                                     {model.params.width / 2, model.params.depth / 2},
+                                     rng.uniform(0.0, 2.0 * std::numbers::pi)};
+                bool free = true;
+                for (const auto& p : placed) {
+                    free = free && !overlaps(r, p, cfg.min_gap);
+                }
+                if (free) {
+                    placed.push_back(r);
+                    s.objects.push_back(
+                        place(type, piece_seed, fmt::format("{}_{}", to_string(type), k), r.c, r.yaw));
+                    break;
+                }
+            }
+        }
+    }
+    AABB b;
+    b.extend(Eigen::Vector3d(-ex / 2, -ey / 2, 0.0));
+    b.extend(Eigen::Vector3d(ex / 2, ey / 2, 0.0));
+    for (const auto& o : s.objects) {
+        b.extend(o.mesh.bounds());
+    }
+    const double m = cfg.floor_margin;
+    s.floor.push_back(rect(b.min.x() - m, b.min.y() - m, b.max.x() + m, b.max.y() + m));
+    if (cfg.walls) {
+        add_walls(s, s.floor.front(), cfg.wall_height, rng.next());
+    }
+    return s;
+}
+
+Scene make_demo_living_room()
+{
+    // 6 m x 5 m, walls with a door on the south side. Front of each piece = -y before yaw.
+    Scene s;
+    s.name = "demo_living_room";
+    s.floor.push_back(rect(0.0, 0.0, 6.0, 5.0));
+    const double pi = std::numbers::pi;
+    s.objects.push_back(place(FurnitureType::sofa, 11, "sofa", {3.0, 4.45}, 0.0, {2.1, 0.9, 0.42, 0.82}));
+    s.objects.push_back(
+        place(FurnitureType::table, 12, "coffee_table", {3.0, 3.2}, 0.0, {1.1, 0.6, 0.45, 0.0}));
+    s.objects.push_back(place(FurnitureType::bed, 13, "bed", {0.95, 1.6}, pi, {1.6, 2.05, 0.5, 1.0}));
+    s.objects.push_back(
+        place(FurnitureType::table, 14, "dining_table", {4.6, 1.6}, 0.0, {1.2, 0.8, 0.74, 0.0}));
+    s.objects.push_back(place(FurnitureType::chair, 15, "chair", {4.6, 2.45}, 0.0, {0.46, 0.48, 0.45, 0.88}));
+    s.objects.push_back(place(FurnitureType::stool, 16, "stool", {5.55, 3.6}, 0.0, {0.36, 0.36, 0.5, 0.0}));
+    add_walls(s, s.floor.front(), 2.5, 0); // door on segment 0: the south wall
+    return s;
+}
+
+} // namespace inhabit::geometry

@@ -1,0 +1,43 @@
+#include <inhabit/geometry/walkability.hpp>
+
+#include <cassert>
+
+namespace inhabit::geometry {
+
+const std::array<Eigen::Vector2d, kWalkMapCells>& walkability_cell_offsets()
+{
+    static const std::array<Eigen::Vector2d, kWalkMapCells> offsets = [] {
+        std::array<Eigen::Vector2d, kWalkMapCells> o;
+        const double step = 2.0 * kWalkMapHalfExtent / (kWalkMapSide - 1);
+        for (int i = 0; i < kWalkMapSide; ++i) {     // lateral (body right)
+            for (int j = 0; j < kWalkMapSide; ++j) { // forward
+                o[static_cast<std::size_t>(i * kWalkMapSide + j)] =
+                    Eigen::Vector2d(-kWalkMapHalfExtent + i * step, -kWalkMapHalfExtent + j * step);
+            }
+        }
+        return o;
+    }();
+    return offsets;
+}
+
+void walkability_map(const Navmesh& tight, const BodyFrame2& body, std::span<float> out)
+{
+    assert(out.size() >= static_cast<std::size_t>(kWalkMapCells));
+    const auto& offsets = walkability_cell_offsets();
+    const Eigen::Vector2d right = body.right.normalized();
+    const Eigen::Vector2d forward(-right.y(), right.x());
+    for (std::size_t c = 0; c < offsets.size(); ++c) {
+        const Eigen::Vector2d p = body.pelvis + offsets[c].x() * right + offsets[c].y() * forward;
+        out[c] = tight.is_walkable(p) ? 1.0f : -1.0f;
+    }
+}
+
+void walkability_maps(const Navmesh& tight, std::span<const BodyFrame2> bodies, std::span<float> out)
+{
+    assert(out.size() >= bodies.size() * static_cast<std::size_t>(kWalkMapCells));
+    for (std::size_t b = 0; b < bodies.size(); ++b) {
+        walkability_map(tight, bodies[b], out.subspan(b * kWalkMapCells, kWalkMapCells));
+    }
+}
+
+} // namespace inhabit::geometry

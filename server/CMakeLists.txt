@@ -1,0 +1,4 @@
+# server/: the long-running daemon (inhabitd, with the service issue) and the demo main job.
+add_executable(inhabit-demo src/demo_main.cpp)
+target_link_libraries(inhabit-demo PRIVATE inhabit_geometry CLI11::CLI11 fmt::fmt)
+inhabit_target_defaults(inhabit-demo)

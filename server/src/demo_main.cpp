@@ -1,0 +1,107 @@
+// inhabit-demo: the main job. Runs the pipeline as far as it exists today on the bundled demo
+// scene and prints what it did: scene → loose and tight navmeshes → a collision-free path across
+// the room → a walkability map along it.
+#include <inhabit/geometry/navmesh.hpp>
+#include <inhabit/geometry/path.hpp>
+#include <inhabit/geometry/procedural.hpp>
+#include <inhabit/geometry/walkability.hpp>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <exception>
+
+namespace ig = inhabit::geometry;
+
+namespace {
+
+void print_stats(const char* name, const ig::NavmeshBuildStats& s)
+{
+    fmt::print("  {:5} navmesh: {:5} triangles, {} component(s), walkable {:6.2f} m^2, built in {:7.1f} ms "
+               "(footprints {:.1f}, dilation {:.1f}, triangulation {:.1f}, index {:.1f})\n",
+               name, s.triangles, s.components, s.walkable_area, s.ms_total, s.ms_footprints, s.ms_dilation,
+               s.ms_triangulation, s.ms_index);
+}
+
+int run(double loose_radius, double tight_radius)
+{
+    const ig::Scene scene = ig::make_demo_living_room();
+    fmt::print("Scene '{}': {} objects, {} triangles\n", scene.name, scene.objects.size(),
+               scene.num_triangles());
+    for (const auto& o : scene.objects) {
+        const ig::AABB b = o.mesh.bounds();
+        fmt::print("  {:14} {:9} {:4} tris  x [{:5.2f}, {:5.2f}] y [{:5.2f}, {:5.2f}] top {:4.2f} m{}\n",
+                   o.id, ig::to_string(o.category), o.mesh.num_triangles(), b.min.x(), b.max.x(), b.min.y(),
+                   b.max.y(), b.max.z(), o.interactable ? "  (interactable)" : "");
+    }
+
+    const ig::SceneNavmeshes nav = ig::build_scene_navmeshes(scene, loose_radius, tight_radius);
+    fmt::print("Navmeshes (loose r = {} m for paths, tight r = {} m for walkability maps):\n", loose_radius,
+               tight_radius);
+    print_stats("loose", nav.loose_stats);
+    print_stats("tight", nav.tight_stats);
+
+    // From just inside the door (south wall) to the far corner behind the sofa's end.
+    const Eigen::Vector2d start(3.0, 0.4), goal(5.5, 4.5);
+    ig::PathQuery query(nav.loose);
+    ig::PathOptions options;
+    options.resample_spacing = 1.0; // the reference's waypoint spacing
+    const ig::PathResult path = query.find(start, goal, options);
+    if (!path.found()) {
+        fmt::print(stderr, "no path: {}\n", path.message);
+        return 1;
+    }
+    fmt::print("Path from ({:.2f}, {:.2f}) to ({:.2f}, {:.2f}): {:.2f} m, {} waypoints\n", start.x(),
+               start.y(), goal.x(), goal.y(), path.length, path.waypoints.size());
+    // Check it the way a user would: every point along the path stays on the loose navmesh.
+    int samples = 0, off_mesh = 0;
+    for (std::size_t i = 1; i < path.waypoints.size(); ++i) {
+        const Eigen::Vector2d a = path.waypoints[i - 1], b = path.waypoints[i];
+        const int n = std::max(1, static_cast<int>((b - a).norm() / 0.01));
+        for (int k = 0; k <= n; ++k, ++samples) {
+            off_mesh += nav.loose.is_walkable(a + (b - a) * (static_cast<double>(k) / n), 1e-7) ? 0 : 1;
+        }
+    }
+    for (const auto& w : path.waypoints) {
+        fmt::print("  ({:5.2f}, {:5.2f})\n", w.x(), w.y());
+    }
+    fmt::print("Collision check: {} of {} points along the path are off the loose navmesh ({})\n", off_mesh,
+               samples, off_mesh == 0 ? "collision-free" : "NOT collision-free");
+
+    // The walkability map a body would see at the first waypoint, facing along the path.
+    ig::BodyFrame2 body;
+    body.pelvis = path.waypoints.front();
+    const Eigen::Vector2d fwd = (path.waypoints[1] - path.waypoints[0]).normalized();
+    body.right = Eigen::Vector2d(fwd.y(), -fwd.x());
+    std::vector<float> map(ig::kWalkMapCells);
+    ig::walkability_map(nav.tight, body, map);
+    fmt::print("Walkability map at the start (rows = forward, from front to back; # = walkable):\n");
+    for (int j = ig::kWalkMapSide - 1; j >= 0; --j) {
+        std::string row = "  ";
+        for (int i = 0; i < ig::kWalkMapSide; ++i) {
+            row += map[static_cast<std::size_t>(i * ig::kWalkMapSide + j)] > 0 ? '#' : '.';
+        }
+        fmt::print("{}\n", row);
+    }
+    return off_mesh == 0 ? 0 : 1;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    CLI::App app{"Inhabit demo: runs the pipeline on the bundled demo scene and prints what it did"};
+    double loose = 0.2, tight = 0.05;
+    app.add_option("--loose-radius", loose, "agent radius of the path-finding navmesh [m]")
+        ->check(CLI::Range(0.0, 1.0));
+    app.add_option("--tight-radius", tight, "agent radius of the walkability navmesh [m]")
+        ->check(CLI::Range(0.0, 1.0));
+    CLI11_PARSE(app, argc, argv);
+    try {
+        return run(loose, tight);
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "inhabit-demo: {}\n", e.what());
+        return 1;
+    }
+}
