@@ -11,5 +11,6 @@ inhabit_library(inhabit_geometry
     src/walkability.cpp
     src/furniture.cpp
     src/procedural.cpp
+    src/scene_io.cpp
   DEPS Eigen3::Eigen
-  PRIVATE_DEPS CGAL::CGAL fmt::fmt)
+  PRIVATE_DEPS CGAL::CGAL assimp::assimp nlohmann_json::nlohmann_json fmt::fmt)

@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <unordered_map>
 #include <unordered_set>
 
 namespace inhabit::geometry {
@@ -76,6 +77,31 @@ void validate_mesh(const TriangleMesh& mesh, const std::string& what)
 MeshCleanReport clean_mesh(TriangleMesh& mesh, double area_epsilon)
 {
     MeshCleanReport report;
+    // Weld vertices at exactly the same position (files often repeat them per face), so repeated
+    // triangles are found by index below.
+    {
+        struct PosHash {
+            std::size_t operator()(const Eigen::Vector3d& v) const
+            {
+                std::size_t h = 0;
+                for (int k = 0; k < 3; ++k) {
+                    h = h * 1000003u ^ std::hash<double>()(v[k] == 0.0 ? 0.0 : v[k]); // -0 == +0
+                }
+                return h;
+            }
+        };
+        std::unordered_map<Eigen::Vector3d, int, PosHash> index;
+        index.reserve(mesh.vertices.size());
+        std::vector<int> weld(mesh.vertices.size());
+        for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+            weld[i] = index.try_emplace(mesh.vertices[i], static_cast<int>(i)).first->second;
+        }
+        for (auto& f : mesh.faces) {
+            for (int k = 0; k < 3; ++k) {
+                f[k] = weld[static_cast<std::size_t>(f[k])];
+            }
+        }
+    }
     struct KeyHash {
         std::size_t operator()(const std::array<int, 3>& k) const
         {

@@ -222,10 +222,14 @@ PolygonSet floor_region(const Scene& scene, const NavmeshConfig& cfg, const AABB
         }
         return floor;
     }
-    // Upward-facing triangles at floor height: room shells and floor slabs.
+    // Upward-facing triangles at floor height of room objects (shells, floor slabs). Furniture never
+    // defines floor: the bottoms of real models often face up (flipped normals).
     std::vector<Polygon> pieces;
     double area = 0.0;
     for (const auto& obj : scene.objects) {
+        if (obj.category != Category::room) {
+            continue;
+        }
         const auto& m = obj.mesh;
         for (const auto& f : m.faces) {
             const Eigen::Vector3d& a = m.vertices[static_cast<std::size_t>(f[0])];

@@ -37,7 +37,8 @@ struct Scene {
     std::string name;
     std::vector<SceneObject> objects;
     /// Floor outlines (outer boundaries; several for separate rooms). Empty: the navmesh builder
-    /// takes the upward-facing triangles at floor height, or the objects' bounds plus a margin.
+    /// takes the upward-facing triangles at floor height of "room" objects, or else the objects'
+    /// bounds plus a margin.
     std::vector<Polygon2> floor;
 
     AABB bounds() const;
