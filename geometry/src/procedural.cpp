@@ -56,9 +56,9 @@ bool overlaps(const OrientedRect& a, const OrientedRect& b, double gap)
 }
 
 SceneObject place(FurnitureType type, std::uint64_t seed, const std::string& id, const Eigen::Vector2d& xy,
-                  double yaw, FurnitureParams params = {})
+                  double yaw)
 {
-    FurnitureModel model = make_furniture(type, seed, params);
+    FurnitureModel model = make_furniture(type, seed);
     SceneObject o;
     o.id = id;
     o.category = category_of(type);
@@ -137,25 +137,6 @@ Scene generate_room(std::uint64_t seed, const ProceduralRoomConfig& cfg)
     if (cfg.walls) {
         add_walls(s, s.floor.front(), cfg.wall_height, rng.next());
     }
-    return s;
-}
-
-Scene make_demo_living_room()
-{
-    // 6 m x 5 m, walls with a door on the south side. Front of each piece = -y before yaw.
-    Scene s;
-    s.name = "demo_living_room";
-    s.floor.push_back(rect(0.0, 0.0, 6.0, 5.0));
-    const double pi = std::numbers::pi;
-    s.objects.push_back(place(FurnitureType::sofa, 11, "sofa", {3.0, 4.45}, 0.0, {2.1, 0.9, 0.42, 0.82}));
-    s.objects.push_back(
-        place(FurnitureType::table, 12, "coffee_table", {3.0, 3.2}, 0.0, {1.1, 0.6, 0.45, 0.0}));
-    s.objects.push_back(place(FurnitureType::bed, 13, "bed", {0.95, 1.6}, pi, {1.6, 2.05, 0.5, 1.0}));
-    s.objects.push_back(
-        place(FurnitureType::table, 14, "dining_table", {4.6, 1.6}, 0.0, {1.2, 0.8, 0.74, 0.0}));
-    s.objects.push_back(place(FurnitureType::chair, 15, "chair", {4.6, 2.45}, 0.0, {0.46, 0.48, 0.45, 0.88}));
-    s.objects.push_back(place(FurnitureType::stool, 16, "stool", {5.55, 3.6}, 0.0, {0.36, 0.36, 0.5, 0.0}));
-    add_walls(s, s.floor.front(), 2.5, 0); // door on segment 0: the south wall
     return s;
 }
 

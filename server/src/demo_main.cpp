@@ -3,14 +3,16 @@
 // the room → a walkability map along it.
 #include <inhabit/geometry/navmesh.hpp>
 #include <inhabit/geometry/path.hpp>
-#include <inhabit/geometry/procedural.hpp>
+#include <inhabit/geometry/scene_io.hpp>
 #include <inhabit/geometry/walkability.hpp>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
+#include <filesystem>
 
 namespace ig = inhabit::geometry;
 
@@ -24,11 +26,31 @@ void print_stats(const char* name, const ig::NavmeshBuildStats& s)
                s.ms_triangulation, s.ms_index);
 }
 
-int run(double loose_radius, double tight_radius)
+/// The bundled demo scene: $INHABIT_DATA_DIR, then <exe>/../data (installed layout), then the source tree.
+std::filesystem::path default_scene(const char* argv0)
 {
-    const ig::Scene scene = ig::make_demo_living_room();
-    fmt::print("Scene '{}': {} objects, {} triangles\n", scene.name, scene.objects.size(),
-               scene.num_triangles());
+    namespace fs = std::filesystem;
+    const fs::path rel = "scenes/living_room.json";
+    std::vector<fs::path> dirs;
+    if (const char* env = std::getenv("INHABIT_DATA_DIR")) {
+        dirs.emplace_back(env);
+    }
+    std::error_code ec;
+    dirs.push_back(fs::weakly_canonical(fs::path(argv0), ec).parent_path().parent_path() / "data");
+    dirs.emplace_back(INHABIT_SOURCE_DATA_DIR);
+    for (const auto& d : dirs) {
+        if (fs::exists(d / rel)) {
+            return d / rel;
+        }
+    }
+    return dirs.back() / rel;
+}
+
+int run(const std::filesystem::path& scene_file, double loose_radius, double tight_radius)
+{
+    const ig::Scene scene = ig::load_manifest(scene_file, scene_file.parent_path());
+    fmt::print("Scene '{}' from {}: {} objects, {} triangles\n", scene.name, scene_file.string(),
+               scene.objects.size(), scene.num_triangles());
     for (const auto& o : scene.objects) {
         const ig::AABB b = o.mesh.bounds();
         fmt::print("  {:14} {:9} {:4} tris  x [{:5.2f}, {:5.2f}] y [{:5.2f}, {:5.2f}] top {:4.2f} m{}\n",
@@ -93,13 +115,16 @@ int main(int argc, char** argv)
 {
     CLI::App app{"Inhabit demo: runs the pipeline on the bundled demo scene and prints what it did"};
     double loose = 0.2, tight = 0.05;
+    std::string scene = default_scene(argv[0]).string();
+    app.add_option("--scene", scene, "scene manifest (JSON); its folder is the scene root")
+        ->capture_default_str();
     app.add_option("--loose-radius", loose, "agent radius of the path-finding navmesh [m]")
         ->check(CLI::Range(0.0, 1.0));
     app.add_option("--tight-radius", tight, "agent radius of the walkability navmesh [m]")
         ->check(CLI::Range(0.0, 1.0));
     CLI11_PARSE(app, argc, argv);
     try {
-        return run(loose, tight);
+        return run(scene, loose, tight);
     } catch (const std::exception& e) {
         fmt::print(stderr, "inhabit-demo: {}\n", e.what());
         return 1;

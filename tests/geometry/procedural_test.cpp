@@ -2,6 +2,7 @@
 #include <inhabit/geometry/navmesh.hpp>
 #include <inhabit/geometry/path.hpp>
 #include <inhabit/geometry/procedural.hpp>
+#include <inhabit/geometry/scene_io.hpp>
 
 #include <gtest/gtest.h>
 
@@ -108,7 +109,8 @@ TEST(ProceduralRoom, PathPropertiesOnRandomRooms)
 
 TEST(DemoScene, HasTheTeaserFurnitureAndOnePathAcross)
 {
-    const ig::Scene s = ig::make_demo_living_room();
+    const ig::Scene s =
+        ig::load_manifest(INHABIT_SOURCE_DIR "/data/scenes/living_room.json", INHABIT_SOURCE_DIR "/data");
     for (const char* id : {"sofa", "bed", "chair", "stool", "coffee_table", "dining_table", "walls"}) {
         EXPECT_NE(s.find(id), nullptr) << id;
     }

@@ -27,7 +27,4 @@ struct ProceduralRoomConfig {
 
 Scene generate_room(std::uint64_t seed, const ProceduralRoomConfig& config = {});
 
-/// The bundled demo: a living room with a chair, a stool, a sofa, a bed and tables (the teaser).
-Scene make_demo_living_room();
-
 } // namespace inhabit::geometry
