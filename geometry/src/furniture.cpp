@@ -218,7 +218,8 @@ TriangleMesh make_walls(const Polygon2& line, bool closed, double thickness, dou
     TriangleMesh m;
     const std::size_t nseg = closed ? line.size() : line.size() - 1;
     for (std::size_t i = 0; i < nseg; ++i) {
-        const Eigen::Vector2d a = line[i], b = line[(i + 1) % line.size()];
+        const Eigen::Vector2d& a = line[i];
+        const Eigen::Vector2d& b = line[(i + 1) % line.size()];
         const double len = (b - a).norm();
         if (len < 1e-9) {
             continue;

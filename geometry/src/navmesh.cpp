@@ -135,7 +135,8 @@ void Navmesh::build_index()
         cell_range(t, x0, y0, x1, y1);
         for (int y = y0; y <= y1; ++y) {
             for (int x = x0; x <= x1; ++x) {
-                ++counts[static_cast<std::size_t>(y * grid_w_ + x) + 1];
+                ++counts[static_cast<std::size_t>(y) * static_cast<std::size_t>(grid_w_) +
+                         static_cast<std::size_t>(x) + 1];
             }
         }
     }
@@ -148,8 +149,9 @@ void Navmesh::build_index()
         cell_range(triangles_[static_cast<std::size_t>(i)], x0, y0, x1, y1);
         for (int y = y0; y <= y1; ++y) {
             for (int x = x0; x <= x1; ++x) {
-                cell_items_[static_cast<std::size_t>(counts[static_cast<std::size_t>(y * grid_w_ + x)]++)] =
-                    i;
+                cell_items_[static_cast<std::size_t>(
+                    counts[static_cast<std::size_t>(y) * static_cast<std::size_t>(grid_w_) +
+                           static_cast<std::size_t>(x)]++)] = i;
             }
         }
     }
@@ -157,7 +159,8 @@ void Navmesh::build_index()
 
 std::span<const int> Navmesh::cell(int cx, int cy) const
 {
-    const auto c = static_cast<std::size_t>(cy * grid_w_ + cx);
+    const std::size_t c =
+        static_cast<std::size_t>(cy) * static_cast<std::size_t>(grid_w_) + static_cast<std::size_t>(cx);
     return {cell_items_.data() + cell_start_[c],
             static_cast<std::size_t>(cell_start_[c + 1] - cell_start_[c])};
 }

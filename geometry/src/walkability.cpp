@@ -9,10 +9,11 @@ const std::array<Eigen::Vector2d, kWalkMapCells>& walkability_cell_offsets()
     static const std::array<Eigen::Vector2d, kWalkMapCells> offsets = [] {
         std::array<Eigen::Vector2d, kWalkMapCells> o;
         const double step = 2.0 * kWalkMapHalfExtent / (kWalkMapSide - 1);
-        for (int i = 0; i < kWalkMapSide; ++i) {     // lateral (body right)
-            for (int j = 0; j < kWalkMapSide; ++j) { // forward
-                o[static_cast<std::size_t>(i * kWalkMapSide + j)] =
-                    Eigen::Vector2d(-kWalkMapHalfExtent + i * step, -kWalkMapHalfExtent + j * step);
+        for (std::size_t i = 0; i < kWalkMapSide; ++i) {     // lateral (body right)
+            for (std::size_t j = 0; j < kWalkMapSide; ++j) { // forward
+                o[i * kWalkMapSide + j] =
+                    Eigen::Vector2d(-kWalkMapHalfExtent + static_cast<double>(i) * step,
+                                    -kWalkMapHalfExtent + static_cast<double>(j) * step);
             }
         }
         return o;

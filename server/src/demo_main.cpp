@@ -102,7 +102,9 @@ int run(const std::filesystem::path& scene_file, double loose_radius, double tig
     for (int j = ig::kWalkMapSide - 1; j >= 0; --j) {
         std::string row = "  ";
         for (int i = 0; i < ig::kWalkMapSide; ++i) {
-            row += map[static_cast<std::size_t>(i * ig::kWalkMapSide + j)] > 0 ? '#' : '.';
+            row += map[static_cast<std::size_t>(i) * ig::kWalkMapSide + static_cast<std::size_t>(j)] > 0
+                       ? '#'
+                       : '.';
         }
         fmt::print("{}\n", row);
     }

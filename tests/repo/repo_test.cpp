@@ -4,7 +4,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
 
@@ -26,13 +25,14 @@ const fs::path kRoot = INHABIT_SOURCE_DIR;
 TEST(Repo, DockerfileOnlyCallsScriptsThatExist)
 {
     const std::string dockerfile = read(kRoot / "docker/Dockerfile");
-    const std::regex script(R"(([A-Za-z0-9_./-]+\.sh))");
+    // Every word that names a shell script (no std::regex: GCC 12 warns inside it under ASan).
     int found = 0;
-    for (auto it = std::sregex_iterator(dockerfile.begin(), dockerfile.end(), script);
-         it != std::sregex_iterator(); ++it) {
-        const fs::path p = kRoot / (*it)[1].str();
-        EXPECT_TRUE(fs::exists(p)) << "Dockerfile references " << (*it)[1] << ", which does not exist";
-        ++found;
+    std::istringstream words(dockerfile);
+    for (std::string w; words >> w;) {
+        if (w.size() > 3 && w.ends_with(".sh")) {
+            EXPECT_TRUE(fs::exists(kRoot / w)) << "Dockerfile references " << w << ", which does not exist";
+            ++found;
+        }
     }
     EXPECT_GE(found, 1) << "the Dockerfile should install through docker/install-deps.sh";
     EXPECT_NE(dockerfile.find("docker/install-deps.sh"), std::string::npos);
@@ -49,11 +49,17 @@ TEST(Repo, CiRunsExactlyTheReadmeTestCommand)
 {
     const std::string readme = read(kRoot / "README.md");
     const std::string ci = read(kRoot / ".ci/run");
-    // The README's test command is the fenced line that ends with the ci workflow.
-    const std::regex cmd(R"((bash docker/install-deps.sh && cmake --workflow --preset ci))");
-    std::smatch m;
-    ASSERT_TRUE(std::regex_search(readme, m, cmd)) << "README has no test command";
-    EXPECT_NE(ci.find(m[1].str()), std::string::npos) << ".ci/run does not run the README's test command";
+    // The README's test command is the line of a shell block that runs the ci workflow.
+    std::string command;
+    std::istringstream lines(readme);
+    for (std::string line; std::getline(lines, line);) {
+        if (line.find("cmake --workflow --preset ci") != std::string::npos && !line.starts_with("|")) {
+            command = line;
+        }
+    }
+    ASSERT_FALSE(command.empty()) << "README has no test command";
+    EXPECT_NE(ci.find(command), std::string::npos)
+        << ".ci/run does not run the README's test command: " << command;
     // And CI's script uses the same install script as everything else.
     EXPECT_NE(ci.find("docker/install-deps.sh"), std::string::npos);
 }
