@@ -4,6 +4,9 @@ if(INHABIT_SANITIZE)
   # Applied globally so that every object, including generated IDL code, is instrumented.
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # GCC 12's -Wmaybe-uninitialized gives false positives inside libstdc++ and CGAL headers when
+  # sanitizers instrument them (std::pair, std::function); the ci preset keeps the warning.
+  add_compile_options($<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 
 find_program(CCACHE_PROGRAM ccache)
