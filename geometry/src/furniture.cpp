@@ -5,8 +5,9 @@
 
 #include <array>
 #include <cmath>
-#include <random>
 #include <utility>
+
+#include "rng.hpp"
 
 namespace inhabit::geometry {
 
@@ -23,22 +24,55 @@ constexpr std::array<std::pair<FurnitureType, std::string_view>, 8> kTypes{{
     {FurnitureType::desk, "desk"},
 }};
 
-/// Uniform doubles from a 64-bit engine, identical on every standard library.
-class Rng {
-public:
-    explicit Rng(std::uint64_t seed) : engine_(seed) {}
-    double uniform(double lo, double hi)
-    {
-        return lo + (hi - lo) * static_cast<double>(engine_() >> 11) * 0x1.0p-53;
-    }
+using detail::Rng;
 
-private:
-    std::mt19937_64 engine_;
+/// Realistic size ranges per type [m]; {0, 0} = not drawn (0, or derived).
+struct SizeRanges {
+    double width[2], depth[2], seat[2], back[2];
 };
 
-double pick(double given, Rng& rng, double lo, double hi)
+SizeRanges size_ranges(FurnitureType t)
 {
-    return given > 0.0 ? given : rng.uniform(lo, hi);
+    switch (t) {
+    case FurnitureType::chair:
+        return {{0.42, 0.50}, {0.44, 0.52}, {0.43, 0.48}, {0.80, 0.95}};
+    case FurnitureType::stool: // round: depth = width
+        return {{0.32, 0.40}, {0, 0}, {0.45, 0.65}, {0, 0}};
+    case FurnitureType::armchair:
+        return {{0.75, 0.95}, {0.75, 0.90}, {0.40, 0.45}, {0.75, 0.95}};
+    case FurnitureType::sofa:
+        return {{1.8, 2.4}, {0.85, 1.0}, {0.40, 0.45}, {0.75, 0.90}};
+    case FurnitureType::l_sofa:
+        return {{2.2, 2.8}, {0.85, 1.0}, {0.40, 0.45}, {0.75, 0.90}};
+    case FurnitureType::bed:
+        return {{0.9, 1.8}, {2.0, 2.1}, {0.45, 0.55}, {0.9, 1.1}};
+    case FurnitureType::table:
+        return {{0.8, 1.6}, {0.7, 0.9}, {0.72, 0.76}, {0, 0}};
+    case FurnitureType::desk:
+        return {{1.2, 1.6}, {0.6, 0.75}, {0.72, 0.76}, {0, 0}};
+    }
+    return {};
+}
+
+/// Fills the sizes not given, drawing in the order width, depth, seat, back.
+void draw_sizes(FurnitureType t, FurnitureParams& p, Rng& rng)
+{
+    const SizeRanges r = size_ranges(t);
+    auto draw = [&rng](double& v, const double(&range)[2]) {
+        if (range[1] == 0.0) {
+            v = 0.0;
+        } else if (!(v > 0.0)) {
+            v = rng.uniform(range[0], range[1]);
+        }
+    };
+    draw(p.width, r.width);
+    if (t == FurnitureType::stool) {
+        p.depth = p.width;
+    } else {
+        draw(p.depth, r.depth);
+    }
+    draw(p.seat_height, r.seat);
+    draw(p.back_height, r.back);
 }
 
 void box(TriangleMesh& m, double x0, double y0, double z0, double x1, double y1, double z1)
@@ -121,13 +155,10 @@ FurnitureModel make_furniture(FurnitureType type, std::uint64_t seed, FurnitureP
         }
     }
     Rng rng(seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(type));
+    draw_sizes(type, p, rng);
     TriangleMesh m;
     switch (type) {
     case FurnitureType::chair: {
-        p.width = pick(p.width, rng, 0.42, 0.50);
-        p.depth = pick(p.depth, rng, 0.44, 0.52);
-        p.seat_height = pick(p.seat_height, rng, 0.43, 0.48);
-        p.back_height = pick(p.back_height, rng, 0.80, 0.95);
         const double w = p.width, d = p.depth, s = p.seat_height;
         legs(m, w, d, s - 0.04, 0.04);
         box(m, -w / 2, -d / 2, s - 0.04, w / 2, d / 2, s);            // seat
@@ -135,33 +166,17 @@ FurnitureModel make_furniture(FurnitureType type, std::uint64_t seed, FurnitureP
         break;
     }
     case FurnitureType::stool: {
-        p.width = pick(p.width, rng, 0.32, 0.40);
-        p.depth = p.width;
-        p.seat_height = pick(p.seat_height, rng, 0.45, 0.65);
-        p.back_height = 0.0;
         legs(m, p.width * 0.9, p.depth * 0.9, p.seat_height - 0.04, 0.035);
         m.append(make_cylinder({0, 0, p.seat_height - 0.04}, p.width / 2, 0.04, 24));
         break;
     }
     case FurnitureType::armchair:
-        p.width = pick(p.width, rng, 0.75, 0.95);
-        p.depth = pick(p.depth, rng, 0.75, 0.90);
-        p.seat_height = pick(p.seat_height, rng, 0.40, 0.45);
-        p.back_height = pick(p.back_height, rng, 0.75, 0.95);
         upholstered(m, p.width, p.depth, p.seat_height, p.back_height, 0.15, 0.18);
         break;
     case FurnitureType::sofa:
-        p.width = pick(p.width, rng, 1.8, 2.4);
-        p.depth = pick(p.depth, rng, 0.85, 1.0);
-        p.seat_height = pick(p.seat_height, rng, 0.40, 0.45);
-        p.back_height = pick(p.back_height, rng, 0.75, 0.90);
         upholstered(m, p.width, p.depth, p.seat_height, p.back_height, 0.18, 0.2);
         break;
     case FurnitureType::l_sofa: {
-        p.width = pick(p.width, rng, 2.2, 2.8);
-        p.depth = pick(p.depth, rng, 0.85, 1.0);
-        p.seat_height = pick(p.seat_height, rng, 0.40, 0.45);
-        p.back_height = pick(p.back_height, rng, 0.75, 0.90);
         upholstered(m, p.width, p.depth, p.seat_height, p.back_height, 0.18, 0.2);
         // Chaise on the left end, reaching forward.
         const double chaise = rng.uniform(0.7, 0.9), cw = 0.8;
@@ -173,10 +188,6 @@ FurnitureModel make_furniture(FurnitureType type, std::uint64_t seed, FurnitureP
         break;
     }
     case FurnitureType::bed: {
-        p.width = pick(p.width, rng, 0.9, 1.8);
-        p.depth = pick(p.depth, rng, 2.0, 2.1);
-        p.seat_height = pick(p.seat_height, rng, 0.45, 0.55);
-        p.back_height = pick(p.back_height, rng, 0.9, 1.1);
         const double w = p.width, d = p.depth;
         legs(m, w, d, 0.12, 0.06);
         box(m, -w / 2, -d / 2, 0.12, w / 2, d / 2, 0.3);                                      // frame
@@ -185,19 +196,11 @@ FurnitureModel make_furniture(FurnitureType type, std::uint64_t seed, FurnitureP
         break;
     }
     case FurnitureType::table: {
-        p.width = pick(p.width, rng, 0.8, 1.6);
-        p.depth = pick(p.depth, rng, 0.7, 0.9);
-        p.seat_height = pick(p.seat_height, rng, 0.72, 0.76);
-        p.back_height = 0.0;
         legs(m, p.width, p.depth, p.seat_height - 0.04, 0.05, 0.04);
         box(m, -p.width / 2, -p.depth / 2, p.seat_height - 0.04, p.width / 2, p.depth / 2, p.seat_height);
         break;
     }
     case FurnitureType::desk: {
-        p.width = pick(p.width, rng, 1.2, 1.6);
-        p.depth = pick(p.depth, rng, 0.6, 0.75);
-        p.seat_height = pick(p.seat_height, rng, 0.72, 0.76);
-        p.back_height = 0.0;
         const double w = p.width, d = p.depth, h = p.seat_height;
         box(m, -w / 2, -d / 2, 0.0, -w / 2 + 0.03, d / 2, h - 0.03); // side panels
         box(m, w / 2 - 0.03, -d / 2, 0.0, w / 2, d / 2, h - 0.03);

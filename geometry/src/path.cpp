@@ -213,6 +213,16 @@ void PathQuery::funnel(const Eigen::Vector2d& start, const Eigen::Vector2d& goal
     const auto same = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
         return (a - b).squaredNorm() < 1e-18;
     };
+    // A side crossed over the other: that other side's point becomes a corner and the new apex;
+    // the scan restarts after it.
+    auto corner = [&](const Eigen::Vector2d& p, std::size_t p_i, std::size_t& i) {
+        apex = p;
+        apex_i = p_i;
+        out.push_back(apex);
+        left = right = apex;
+        left_i = right_i = apex_i;
+        i = apex_i;
+    };
     for (std::size_t i = 1; i < rights.size(); ++i) {
         const Eigen::Vector2d& r = rights[i];
         const Eigen::Vector2d& l = lefts[i];
@@ -220,13 +230,8 @@ void PathQuery::funnel(const Eigen::Vector2d& start, const Eigen::Vector2d& goal
             if (same(apex, right) || orient(apex, left, r) < 0.0) {
                 right = r;
                 right_i = i;
-            } else { // r crosses the left side: the left point becomes a corner
-                apex = left;
-                apex_i = left_i;
-                out.push_back(apex);
-                left = right = apex;
-                left_i = right_i = apex_i;
-                i = apex_i;
+            } else {
+                corner(left, left_i, i);
                 continue;
             }
         }
@@ -235,12 +240,7 @@ void PathQuery::funnel(const Eigen::Vector2d& start, const Eigen::Vector2d& goal
                 left = l;
                 left_i = i;
             } else {
-                apex = right;
-                apex_i = right_i;
-                out.push_back(apex);
-                left = right = apex;
-                left_i = right_i = apex_i;
-                i = apex_i;
+                corner(right, right_i, i);
                 continue;
             }
         }

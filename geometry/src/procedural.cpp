@@ -4,28 +4,14 @@
 
 #include <cmath>
 #include <numbers>
-#include <random>
+
+#include "rng.hpp"
 
 namespace inhabit::geometry {
 
 namespace {
 
-class Rng {
-public:
-    explicit Rng(std::uint64_t seed) : engine_(seed) {}
-    double uniform(double lo, double hi)
-    {
-        return lo + (hi - lo) * static_cast<double>(engine_() >> 11) * 0x1.0p-53;
-    }
-    int integer(int lo, int hi)
-    {
-        return lo + static_cast<int>(engine_() % static_cast<std::uint64_t>(hi - lo + 1));
-    }
-    std::uint64_t next() { return engine_(); }
-
-private:
-    std::mt19937_64 engine_;
-};
+using detail::Rng;
 
 /// A placed footprint: centre, half extents, yaw. Overlap by the separating axis theorem.
 struct OrientedRect {
