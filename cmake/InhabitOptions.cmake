@@ -2,8 +2,12 @@
 
 if(INHABIT_SANITIZE)
   # Applied globally so that every object, including generated IDL code, is instrumented.
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # No vptr check: CGAL's arrangement iterators static_cast DCEL records to their derived face
+  # type by design (Arrangement_2_iterators.h), which UBSan reports on every Boolean operation.
+  # Our code has no downcasts for it to guard.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
   # GCC 12's -Wmaybe-uninitialized gives false positives inside libstdc++ and CGAL headers when
   # sanitizers instrument them (std::pair, std::function); the ci preset keeps the warning.
   add_compile_options($<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
