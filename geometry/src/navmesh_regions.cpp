@@ -11,8 +11,10 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_set_2.h>
 #include <CGAL/convex_hull_2.h>
+#include <CGAL/minkowski_sum_2.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -197,6 +199,52 @@ Polygon2 to_double(const Polygon& poly)
     return out;
 }
 
+/// True when every point of s lies in the closed region (vertical faces of closed furniture lie on
+/// its footprint's boundary and add nothing). s is cut where it crosses the region's boundary, and
+/// the middle of each piece is classified exactly.
+bool covered(const Segment2& s, const PolygonSet& region, const std::vector<Segment2>& boundary)
+{
+    std::vector<double> cuts{0.0, 1.0};
+    const Eigen::Vector2d d = s.b - s.a;
+    for (const auto& e : boundary) {
+        const Eigen::Vector2d f = e.b - e.a;
+        const double den = d.x() * f.y() - d.y() * f.x();
+        if (std::abs(den) < 1e-15) {
+            continue; // parallel (or collinear: then the pieces' midpoints decide)
+        }
+        const Eigen::Vector2d w = e.a - s.a;
+        const double t = (w.x() * f.y() - w.y() * f.x()) / den, u = (w.x() * d.y() - w.y() * d.x()) / den;
+        if (t > 0.0 && t < 1.0 && u >= -1e-12 && u <= 1.0 + 1e-12) {
+            cuts.push_back(t);
+        }
+    }
+    std::sort(cuts.begin(), cuts.end());
+    for (std::size_t i = 0; i <= cuts.size(); ++i) {
+        // Both ends, and the middle of every piece.
+        const double t = i == cuts.size() ? 1.0 : (i == 0 ? 0.0 : 0.5 * (cuts[i - 1] + cuts[i]));
+        const Eigen::Vector2d p = s.a + t * d;
+        if (region.oriented_side(Point(p.x(), p.y())) != CGAL::ON_NEGATIVE_SIDE) {
+            continue;
+        }
+        // Clipping rounds points of a vertical face off its footprint's edge by ~1e-16 m: within
+        // a nanometre of the boundary counts as on it.
+        bool on_boundary = false;
+        for (const auto& e : boundary) {
+            const Eigen::Vector2d f = e.b - e.a;
+            const double len2 = f.squaredNorm();
+            const double u = len2 > 0 ? std::clamp((p - e.a).dot(f) / len2, 0.0, 1.0) : 0.0;
+            if ((e.a + u * f - p).squaredNorm() < 1e-18) {
+                on_boundary = true;
+                break;
+            }
+        }
+        if (!on_boundary) {
+            return false;
+        }
+    }
+    return true;
+}
+
 PolygonSet floor_region(const Scene& scene, const NavmeshConfig& cfg, const AABB& bounds)
 {
     PolygonSet floor;
@@ -317,47 +365,69 @@ FreeSpace compute_free_space(const Scene& scene, const NavmeshConfig& cfg)
     obstacles.join(footprints.begin(), footprints.end());
     result.obstacle_polygons = obstacles.number_of_polygons_with_holes();
 
-    // 2. The floor, and a frame around it that stands for "not floor".
+    // 2. The floor.
     const PolygonSet floor = floor_region(scene, cfg, bounds);
     if (floor.is_empty()) {
         throw GeometryError(fmt::format("scene '{}': no floor found", scene.name));
     }
-    std::vector<Pwh> floor_pwh;
-    floor.polygons_with_holes(std::back_inserter(floor_pwh));
-    CGAL::Bbox_2 fb = floor_pwh.front().outer_boundary().bbox();
-    for (const auto& p : floor_pwh) {
-        fb += p.outer_boundary().bbox();
-    }
-    const double pad = 2.0 * cfg.agent_radius + 1.0;
-    PolygonSet blocked(rectangle(fb.xmin() - pad, fb.ymin() - pad, fb.xmax() + pad, fb.ymax() + pad));
-    blocked.difference(floor);
-    blocked.join(obstacles);
-    result.ms_footprints =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    result.ms_footprints = ms_since(t0);
 
-    // 3. Dilation by the agent disc. CGAL 5.5's reduced-convolution Minkowski sum of polygons with
-    // holes throws on some inputs, so use the identity P ⊕ D = P ∪ (∂P ⊕ D), where the boundary
-    // is a set of segments and segment ⊕ D is the convex hull of D at both ends. Thin (vertical)
-    // pieces join as segments too: their dilation is exact, without an invented thickness.
+    // 3. Dilation by the agent disc D; free floor = floor \ (obstacles ⊕ D) \ (∂floor ⊕ D).
+    // A hole-free obstacle is dilated by CGAL's Minkowski sum of two simple polygons. CGAL 5.5's
+    // sum for polygons with holes throws std::bad_array_new_length on some inputs, so those, the
+    // floor's boundary and the thin (vertical) pieces use P ⊕ D = P ∪ (∂P ⊕ D): each boundary
+    // segment ⊕ D is the convex hull of D at both ends, exact without an invented thickness.
     t0 = std::chrono::steady_clock::now();
     PolygonSet free_space = floor;
     if (cfg.agent_radius > 0.0) {
         const std::vector<Eigen::Vector2d> disc = disc_polygon(cfg.agent_radius, cfg.disc_segments);
-        std::vector<Pwh> blocked_pwh;
-        blocked.polygons_with_holes(std::back_inserter(blocked_pwh));
-        std::vector<Segment2> edges = thin;
-        for (const auto& p : blocked_pwh) {
+        Polygon disc_exact;
+        for (const auto& d : disc) {
+            disc_exact.push_back(Point(d.x(), d.y()));
+        }
+        std::vector<Pwh> dilated_pieces;
+        std::vector<Segment2> edges;
+        auto collect_pwh_edges = [&edges](const Pwh& p) {
             collect_edges(p.outer_boundary(), edges);
             for (auto h = p.holes_begin(); h != p.holes_end(); ++h) {
                 collect_edges(*h, edges);
             }
+        };
+        std::vector<Pwh> obstacle_pwh;
+        obstacles.polygons_with_holes(std::back_inserter(obstacle_pwh));
+        for (const auto& p : obstacle_pwh) {
+            if (p.has_holes()) {
+                dilated_pieces.push_back(p);
+                collect_pwh_edges(p);
+            } else {
+                dilated_pieces.push_back(CGAL::minkowski_sum_2(p.outer_boundary(), disc_exact));
+            }
+        }
+        // Thin pieces count only where no area footprint already covers them.
+        std::vector<Segment2> obstacle_boundary;
+        for (const auto& p : obstacle_pwh) {
+            collect_edges(p.outer_boundary(), obstacle_boundary);
+            for (auto h = p.holes_begin(); h != p.holes_end(); ++h) {
+                collect_edges(*h, obstacle_boundary);
+            }
+        }
+        for (const auto& t : thin) {
+            if (!covered(t, obstacles, obstacle_boundary)) {
+                edges.push_back(t);
+            }
+        }
+        std::vector<Pwh> floor_pwh;
+        floor.polygons_with_holes(std::back_inserter(floor_pwh));
+        for (const auto& p : floor_pwh) {
+            collect_pwh_edges(p);
         }
         std::vector<Polygon> capsules;
         capsules.reserve(edges.size());
         for (const auto& e : edges) {
             capsules.push_back(capsule(e.a, e.b, disc));
         }
-        PolygonSet dilated = blocked;
+        PolygonSet dilated;
+        dilated.join(dilated_pieces.begin(), dilated_pieces.end());
         dilated.join(capsules.begin(), capsules.end());
         free_space.difference(dilated);
     } else {
