@@ -13,6 +13,7 @@ option(INHABIT_WERROR "Treat warnings as errors (CI)" OFF)
 option(INHABIT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(INHABIT_BUILD_TESTS "Build the test suite" ON)
 option(INHABIT_BUILD_BENCH "Build the benchmarks" ON)
+option(INHABIT_FUZZ "Build the fuzz targets with libFuzzer (clang; the fuzz preset)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(InhabitOptions)

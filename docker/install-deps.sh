@@ -14,6 +14,8 @@ fi
 PACKAGES=(
   # build tools
   build-essential cmake ninja-build ccache pkg-config git clang-format clang-tidy
+  # clang + its runtime for the libFuzzer targets (fuzz preset)
+  clang libclang-rt-14-dev
   # DDS: Fast DDS 2.9 + Fast CDR; fastddsgen is a Java tool
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
   # math and geometry

@@ -12,5 +12,6 @@ inhabit_library(inhabit_geometry
     src/furniture.cpp
     src/procedural.cpp
     src/scene_io.cpp
+    src/assets.cpp
   DEPS Eigen3::Eigen
   PRIVATE_DEPS CGAL::CGAL assimp::assimp nlohmann_json::nlohmann_json fmt::fmt)

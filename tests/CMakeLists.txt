@@ -15,3 +15,17 @@ endfunction()
 inhabit_test(idl_test SOURCES idl/heartbeat_test.cpp DEPS inhabit_idl LABELS idl)
 inhabit_test(geometry_test SOURCES geometry/navmesh_test.cpp geometry/procedural_test.cpp geometry/scene_io_test.cpp DEPS inhabit_geometry LABELS geometry)
 inhabit_test(repo_test SOURCES repo/repo_test.cpp LABELS repo)
+
+# The loader + navmesh fuzz target: replayed on deterministic inputs in every test run; with
+# -DINHABIT_FUZZ=ON (clang, the fuzz preset) it is a libFuzzer binary instead.
+add_executable(inhabit-fuzz-navmesh fuzz/navmesh_fuzz.cpp)
+target_link_libraries(inhabit-fuzz-navmesh PRIVATE inhabit_geometry)
+inhabit_target_defaults(inhabit-fuzz-navmesh)
+if(INHABIT_FUZZ)
+  target_compile_definitions(inhabit-fuzz-navmesh PRIVATE INHABIT_LIBFUZZER)
+  target_compile_options(inhabit-fuzz-navmesh PRIVATE -fsanitize=fuzzer)
+  target_link_options(inhabit-fuzz-navmesh PRIVATE -fsanitize=fuzzer)
+else()
+  add_test(NAME fuzz_replay.navmesh COMMAND inhabit-fuzz-navmesh 300)
+  set_tests_properties(fuzz_replay.navmesh PROPERTIES LABELS geometry PASS_REGULAR_EXPRESSION "without a crash")
+endif()

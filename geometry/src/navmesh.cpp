@@ -174,6 +174,21 @@ double Navmesh::area() const
     return a;
 }
 
+bool Navmesh::contains(int t, const Eigen::Vector2d& p, double eps) const
+{
+    const auto& tri = triangles_[static_cast<std::size_t>(t)];
+    for (std::size_t k = 0; k < 3; ++k) {
+        const Eigen::Vector2d& a = vertices_[static_cast<std::size_t>(tri[k])];
+        const Eigen::Vector2d e = vertices_[static_cast<std::size_t>(tri[(k + 1) % 3])] - a;
+        // Signed distance of p to the edge's line (positive inside, CCW) >= -eps, without a sqrt.
+        const double c = cross(e, p - a);
+        if (c < 0.0 && c * c > eps * eps * e.squaredNorm()) {
+            return false;
+        }
+    }
+    return true;
+}
+
 int Navmesh::locate(const Eigen::Vector2d& p, double eps) const
 {
     if (grid_w_ == 0 || !p.allFinite()) {
@@ -187,21 +202,26 @@ int Navmesh::locate(const Eigen::Vector2d& p, double eps) const
     }
     const int x = std::clamp(cx, 0, grid_w_ - 1), y = std::clamp(cy, 0, grid_h_ - 1);
     for (const int t : cell(x, y)) {
-        const auto& tri = triangles_[static_cast<std::size_t>(t)];
-        bool inside = true;
-        for (int k = 0; k < 3 && inside; ++k) {
-            const Eigen::Vector2d& a = vertices_[static_cast<std::size_t>(tri[static_cast<std::size_t>(k)])];
-            const Eigen::Vector2d& b =
-                vertices_[static_cast<std::size_t>(tri[static_cast<std::size_t>((k + 1) % 3)])];
-            const Eigen::Vector2d e = b - a;
-            // Signed distance of p to the edge's line, positive inside (CCW triangles).
-            inside = cross(e, p - a) >= -eps * e.norm();
-        }
-        if (inside) {
+        if (contains(t, p, eps)) {
             return t;
         }
     }
     return -1;
+}
+
+int Navmesh::locate(const Eigen::Vector2d& p, int hint, double eps) const
+{
+    if (hint >= 0 && hint < static_cast<int>(triangles_.size()) && p.allFinite()) {
+        if (contains(hint, p, eps)) {
+            return hint;
+        }
+        for (const int n : neighbours_[static_cast<std::size_t>(hint)]) {
+            if (n >= 0 && contains(n, p, eps)) {
+                return n;
+            }
+        }
+    }
+    return locate(p, eps);
 }
 
 MeshPoint Navmesh::closest_point(const Eigen::Vector2d& p, int component) const

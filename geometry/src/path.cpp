@@ -4,8 +4,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
-#include <queue>
 
 namespace inhabit::geometry {
 
@@ -126,7 +126,9 @@ PathResult PathQuery::find(const Eigen::Vector2d& start, const Eigen::Vector2d& 
     }
     astar(s.triangle, g.triangle, r.start, r.goal);
     funnel(r.start, r.goal, r.waypoints);
-    r.waypoints = resample_path(r.waypoints, options.resample_spacing);
+    if (options.resample_spacing > 0.0) {
+        r.waypoints = resample_path(r.waypoints, options.resample_spacing);
+    }
     r.length = path_length(r.waypoints);
     r.status = PathStatus::found;
     return r;
@@ -146,18 +148,24 @@ bool PathQuery::astar(int start_tri, int goal_tri, const Eigen::Vector2d& start,
         std::fill(visit_stamp_.begin(), visit_stamp_.end(), 0);
         stamp_ = 1;
     }
-    using Item = std::pair<double, int>; // f, triangle
-    std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
+    // Open list as a min-heap on f in reused storage (no allocation per query once warm).
+    auto& open = open_;
+    open.clear();
+    const auto push = [&open](double f, int t) {
+        open.emplace_back(f, t);
+        std::push_heap(open.begin(), open.end(), std::greater<>());
+    };
     auto touch = [&](int t) { return visit_stamp_[static_cast<std::size_t>(t)] == stamp_; };
     visit_stamp_[static_cast<std::size_t>(start_tri)] = stamp_;
     g_[static_cast<std::size_t>(start_tri)] = 0.0;
     parent_[static_cast<std::size_t>(start_tri)] = -1;
     entry_[static_cast<std::size_t>(start_tri)] = start;
-    open.emplace((goal - start).norm(), start_tri);
+    push((goal - start).norm(), start_tri);
     bool reached = false;
     while (!open.empty()) {
-        const auto [f, t] = open.top();
-        open.pop();
+        std::pop_heap(open.begin(), open.end(), std::greater<>());
+        const auto [f, t] = open.back();
+        open.pop_back();
         const auto ts = static_cast<std::size_t>(t);
         if (f > g_[ts] + (goal - entry_[ts]).norm() + 1e-12) {
             continue; // stale entry
@@ -179,7 +187,7 @@ bool PathQuery::astar(int start_tri, int goal_tri, const Eigen::Vector2d& start,
                 g_[ns] = g;
                 parent_[ns] = t;
                 entry_[ns] = mid;
-                open.emplace(g + (goal - mid).norm(), nb);
+                push(g + (goal - mid).norm(), nb);
             }
         }
     }
@@ -195,10 +203,13 @@ bool PathQuery::astar(int start_tri, int goal_tri, const Eigen::Vector2d& start,
 }
 
 void PathQuery::funnel(const Eigen::Vector2d& start, const Eigen::Vector2d& goal,
-                       std::vector<Eigen::Vector2d>& out) const
+                       std::vector<Eigen::Vector2d>& out)
 {
     out.clear();
-    std::vector<Eigen::Vector2d> rights{start}, lefts{start};
+    auto& rights = rights_;
+    auto& lefts = lefts_;
+    rights.assign(1, start);
+    lefts.assign(1, start);
     for (std::size_t i = 0; i + 1 < corridor_.size(); ++i) {
         const auto [r, l] = portal(mesh_, corridor_[i], corridor_[i + 1]);
         rights.push_back(r);
@@ -245,7 +256,7 @@ void PathQuery::funnel(const Eigen::Vector2d& start, const Eigen::Vector2d& goal
             }
         }
     }
-    if (!same(out.back(), goal)) {
+    if (out.size() == 1 || !same(out.back(), goal)) { // start and goal are always both there
         out.push_back(goal);
     }
 }

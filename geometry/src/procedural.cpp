@@ -1,8 +1,10 @@
+#include <inhabit/geometry/assets.hpp>
 #include <inhabit/geometry/procedural.hpp>
 
 #include <fmt/format.h>
 
 #include <cmath>
+#include <map>
 #include <numbers>
 
 #include "rng.hpp"
@@ -41,19 +43,18 @@ bool overlaps(const OrientedRect& a, const OrientedRect& b, double gap)
     return true;
 }
 
-SceneObject place(FurnitureType type, std::uint64_t seed, const std::string& id, const Eigen::Vector2d& xy,
-                  double yaw)
+SceneObject place(TriangleMesh mesh, Category category, std::string source, const std::string& id,
+                  const Eigen::Vector2d& xy, double yaw)
 {
-    FurnitureModel model = make_furniture(type, seed);
     SceneObject o;
     o.id = id;
-    o.category = category_of(type);
+    o.category = category;
     o.interactable = default_interactable(o.category);
     o.transform =
         Eigen::Translation3d(xy.x(), xy.y(), 0.0) * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
-    o.mesh = std::move(model.mesh);
+    o.mesh = std::move(mesh);
     o.mesh.transform(o.transform);
-    o.source = fmt::format("procedural:{}?seed={}", to_string(type), seed);
+    o.source = std::move(source);
     return o;
 }
 
@@ -90,14 +91,38 @@ Scene generate_room(std::uint64_t seed, const ProceduralRoomConfig& cfg)
     const double ex = rng.uniform(cfg.min_extent, cfg.max_extent),
                  ey = rng.uniform(cfg.min_extent, cfg.max_extent);
     std::vector<OrientedRect> placed;
+    // Real models, loaded once per file; their draws only happen when a folder is given, so rooms
+    // without assets are the same for a seed whether or not assets exist elsewhere.
+    const AssetIndex assets = cfg.asset_folder.empty() ? AssetIndex{} : load_asset_index(cfg.asset_folder);
+    std::map<const Asset*, TriangleMesh> loaded;
     for (const auto& [type, max_count] : cfg.max_counts) {
         const int count = rng.integer(0, std::max(0, max_count));
+        const std::vector<const Asset*> candidates = assets.of(category_of(type));
         for (int k = 0; k < count; ++k) {
             const std::uint64_t piece_seed = rng.next();
-            const FurnitureModel model = make_furniture(type, piece_seed);
+            TriangleMesh mesh;
+            std::string source;
+            if (!candidates.empty() && rng.uniform(0.0, 1.0) < cfg.asset_probability) {
+                const Asset* a = candidates[static_cast<std::size_t>(
+                    rng.integer(0, static_cast<int>(candidates.size()) - 1))];
+                auto it = loaded.find(a);
+                if (it == loaded.end()) {
+                    MeshLoadOptions opt;
+                    opt.up = a->up;
+                    opt.scale = a->scale;
+                    opt.recentre = true; // some kits carry a scene offset in their vertices
+                    it = loaded.emplace(a, load_mesh_file(a->file, opt).mesh).first;
+                }
+                mesh = it->second;
+                source = a->file.string();
+            } else {
+                mesh = make_furniture(type, piece_seed).mesh;
+                source = fmt::format("procedural:{}?seed={}", to_string(type), piece_seed);
+            }
+            const Eigen::Vector3d size = mesh.bounds().size();
             for (int attempt = 0; attempt < cfg.attempts; ++attempt) {
                 const OrientedRect r{{rng.uniform(-ex / 2, ex / 2), rng.uniform(-ey / 2, ey / 2)},
-                                     {model.params.width / 2, model.params.depth / 2},
+                                     {size.x() / 2, size.y() / 2},
                                      rng.uniform(0.0, 2.0 * std::numbers::pi)};
                 bool free = true;
                 for (const auto& p : placed) {
@@ -105,8 +130,8 @@ Scene generate_room(std::uint64_t seed, const ProceduralRoomConfig& cfg)
                 }
                 if (free) {
                     placed.push_back(r);
-                    s.objects.push_back(
-                        place(type, piece_seed, fmt::format("{}_{}", to_string(type), k), r.c, r.yaw));
+                    s.objects.push_back(place(std::move(mesh), category_of(type), std::move(source),
+                                              fmt::format("{}_{}", to_string(type), k), r.c, r.yaw));
                     break;
                 }
             }

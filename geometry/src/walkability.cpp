@@ -27,9 +27,14 @@ void walkability_map(const Navmesh& tight, const BodyFrame2& body, std::span<flo
     const auto& offsets = walkability_cell_offsets();
     const Eigen::Vector2d right = body.right.normalized();
     const Eigen::Vector2d forward(-right.y(), right.x());
+    // Neighbouring cells are 11 cm apart, mostly in the same or an adjacent triangle: each cell
+    // starts its search where the previous walkable one was found.
+    int hint = -1;
     for (std::size_t c = 0; c < offsets.size(); ++c) {
         const Eigen::Vector2d p = body.pelvis + offsets[c].x() * right + offsets[c].y() * forward;
-        out[c] = tight.is_walkable(p) ? 1.0f : -1.0f;
+        const int t = tight.locate(p, hint);
+        out[c] = t >= 0 ? 1.0f : -1.0f;
+        hint = t >= 0 ? t : hint;
     }
 }
 

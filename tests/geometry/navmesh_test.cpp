@@ -167,6 +167,18 @@ TEST(Path, SnapsOffMeshPointsAndReportsTheDistance)
     EXPECT_FALSE(nan.found());
 }
 
+TEST(Path, StartEqualToGoalIsATwoPointPath)
+{
+    // Found by the fuzz target: the path used to hold a single waypoint.
+    const ig::Navmesh m = ig::build_navmesh(empty_room(4.0, 4.0), config(0.2));
+    ig::PathQuery q(m);
+    const ig::PathResult p = q.find({3.0, 1.0}, {3.0, 1.0});
+    ASSERT_TRUE(p.found());
+    ASSERT_EQ(p.waypoints.size(), 2u);
+    EXPECT_EQ(p.waypoints.front(), p.waypoints.back());
+    EXPECT_EQ(p.length, 0.0);
+}
+
 TEST(Path, ResamplingKeepsSegmentsAtMostTheSpacing)
 {
     const std::vector<Eigen::Vector2d> w{{0, 0}, {3.5, 0}, {3.5, 0.5}};

@@ -1,5 +1,6 @@
 // Scene loading: files the tests write themselves, manifests, bad input, and (when present) the
 // third-party models in ../shared.
+#include <inhabit/geometry/assets.hpp>
 #include <inhabit/geometry/error.hpp>
 #include <inhabit/geometry/navmesh.hpp>
 #include <inhabit/geometry/procedural.hpp>
@@ -185,6 +186,37 @@ TEST_F(SceneIo, SceneFileDetectsTheFloor)
     EXPECT_NEAR(ig::load_scene_file(f, given).bounds().min.z(), 0.0, 1e-5);
 }
 
+TEST_F(SceneIo, AssetIndexFeedsProceduralRooms)
+{
+    // A y-up chair-sized box at 2x scale, as an asset kit would ship it.
+    write("meshes/kit_chair.obj", obj_box(0.25, 0.45, 0.25));
+    write("INDEX.tsv", "file\tsource\tcategory\tup_axis\tscale_to_metres\n"
+                       "meshes/kit_chair.obj\tme\tchair\tY (glTF)\t~2.0 (kit units)\n"
+                       "meshes/missing.obj\tme\tchair\tY\t1\n"
+                       "meshes/kit_chair.obj\tme\tspaceship\tY\t1\n");
+    const ig::AssetIndex index = ig::load_asset_index(dir_);
+    ASSERT_EQ(index.assets.size(), 1u);
+    EXPECT_EQ(index.rows_skipped, 2u);
+    EXPECT_DOUBLE_EQ(index.assets[0].scale, 2.0);
+    EXPECT_EQ(index.assets[0].up, ig::UpAxis::y);
+
+    ig::ProceduralRoomConfig cfg;
+    cfg.max_counts = {{ig::FurnitureType::chair, 4}};
+    cfg.asset_folder = dir_;
+    cfg.asset_probability = 1.0;
+    int from_assets = 0;
+    for (std::uint64_t seed = 0; seed < 5; ++seed) {
+        for (const auto& o : ig::generate_room(seed, cfg).objects) {
+            EXPECT_EQ(o.source, (dir_ / "meshes/kit_chair.obj").string());
+            EXPECT_NEAR(o.mesh.bounds().size().z(), 0.9, 1e-6); // y-up 0.45 at 2x scale
+            EXPECT_NEAR(o.mesh.bounds().min.z(), 0.0, 1e-9);
+            ++from_assets;
+        }
+    }
+    EXPECT_GT(from_assets, 0);
+    EXPECT_THROW(ig::load_asset_index(dir_ / "nowhere"), ig::GeometryError);
+}
+
 // Real third-party furniture from ../shared (skips without it).
 TEST(SharedAssets, RealFurnitureLoadsAtRealisticSizeAndBuildsANavmesh)
 {
@@ -225,6 +257,12 @@ TEST(SharedAssets, RealFurnitureLoadsAtRealisticSizeAndBuildsANavmesh)
     }
     const ig::Navmesh nav = ig::build_navmesh(scene, {});
     EXPECT_EQ(nav.num_components(), 1u);
+    // And a procedural room furnished from the whole index.
+    ig::ProceduralRoomConfig cfg;
+    cfg.asset_folder = root;
+    cfg.asset_probability = 1.0;
+    const ig::Scene real_room = ig::generate_room(5, cfg);
+    EXPECT_FALSE(ig::build_navmesh(real_room, {}).empty());
     for (const auto& o : scene.objects) {
         const Eigen::Vector3d c = o.mesh.bounds().center();
         EXPECT_FALSE(nav.is_walkable(c.head<2>())) << o.id << " centre should be blocked";

@@ -67,6 +67,8 @@ public:
 
     /// Triangle containing p (boundary counts as inside, within `eps` metres), or -1.
     int locate(const Eigen::Vector2d& p, double eps = 1e-9) const;
+    /// The same, trying `hint` (e.g. the answer for a nearby point) and its neighbours first.
+    int locate(const Eigen::Vector2d& p, int hint, double eps = 1e-9) const;
     bool is_walkable(const Eigen::Vector2d& p, double eps = 1e-9) const { return locate(p, eps) >= 0; }
     /// Closest point on the mesh (restricted to one component when component >= 0).
     MeshPoint closest_point(const Eigen::Vector2d& p, int component = -1) const;
@@ -74,6 +76,7 @@ public:
 private:
     void build_topology();
     void build_index();
+    bool contains(int t, const Eigen::Vector2d& p, double eps) const;
     std::span<const int> cell(int cx, int cy) const;
 
     NavmeshConfig config_;

@@ -45,8 +45,7 @@ public:
 
 private:
     bool astar(int start_tri, int goal_tri, const Eigen::Vector2d& start, const Eigen::Vector2d& goal);
-    void funnel(const Eigen::Vector2d& start, const Eigen::Vector2d& goal,
-                std::vector<Eigen::Vector2d>& out) const;
+    void funnel(const Eigen::Vector2d& start, const Eigen::Vector2d& goal, std::vector<Eigen::Vector2d>& out);
 
     const Navmesh& mesh_;
     std::vector<double> g_;
@@ -55,6 +54,8 @@ private:
     std::vector<std::uint32_t> visit_stamp_;
     std::uint32_t stamp_ = 0;
     std::vector<int> corridor_;
+    std::vector<std::pair<double, int>> open_;    // A* heap: f, triangle
+    std::vector<Eigen::Vector2d> rights_, lefts_; // funnel portals
 };
 
 /// Inserts points so that no segment is longer than `spacing` (evenly split, as the reference's clip_far).

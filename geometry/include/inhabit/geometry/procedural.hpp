@@ -6,6 +6,7 @@
 #include <inhabit/geometry/scene.hpp>
 
 #include <cstdint>
+#include <filesystem>
 #include <map>
 
 namespace inhabit::geometry {
@@ -18,6 +19,9 @@ struct ProceduralRoomConfig {
     double wall_height = 2.5;  ///< [m]
     double min_gap = 0.1;      ///< [m] between pieces' footprints
     int attempts = 100;        ///< placement tries per piece before it is dropped
+    /// Real models (folder with INDEX.tsv, see assets.hpp); empty = parametric furniture only.
+    std::filesystem::path asset_folder;
+    double asset_probability = 0.5; ///< chance that a piece is a real model of its category
     /// Maximum count per type; each count is drawn from U{0..max} (the reference's maxima).
     std::map<FurnitureType, int> max_counts{{FurnitureType::armchair, 4}, {FurnitureType::chair, 4},
                                             {FurnitureType::bed, 1},      {FurnitureType::sofa, 2},
