@@ -170,14 +170,6 @@ DetourMesh recast_build(const RecastInput& in, double cs, double radius)
     if (pmesh->npolys == 0 || !dtCreateNavMeshData(&p, &data, &size)) {
         return out;
     }
-    if (std::getenv("INHABIT_BENCH_DEBUG") != nullptr) {
-        fmt::print(stderr, "recast cs {} r {}: {} polys, {} verts, grid {}x{} bmin {} {} {} bmax {} {} {}\n",
-                   cs, radius, pmesh->npolys, pmesh->nverts, cfg.width, cfg.height, pmesh->bmin[0],
-                   pmesh->bmin[1], pmesh->bmin[2], pmesh->bmax[0], pmesh->bmax[1], pmesh->bmax[2]);
-        for (int i = 0; i < std::min(pmesh->nverts, 6); ++i)
-            fmt::print(stderr, "  v {} {} {}\n", pmesh->verts[3 * i], pmesh->verts[3 * i + 1],
-                       pmesh->verts[3 * i + 2]);
-    }
     out.nav.reset(dtAllocNavMesh());
     out.nav->init(data, size, DT_TILE_FREE_DATA); // the navmesh owns data from here
     out.query.reset(dtAllocNavMeshQuery());
@@ -193,13 +185,7 @@ bool detour_walkable(const DetourMesh& m, const Eigen::Vector2d& p)
     dtPolyRef ref = 0;
     float nearest[3];
     bool over = false;
-    const dtStatus st = m.query->findNearestPoly(c, ext, &filter, &ref, nearest, &over);
-    static int shown = 0;
-    if (std::getenv("INHABIT_BENCH_DEBUG") != nullptr && std::abs(c[0]) < 0.02 && std::abs(c[2]) < 0.02 &&
-        shown++ < 5) {
-        fmt::print(stderr, "nearest ({}, {}): status {:x} ref {} over {} at ({}, {}, {})\n", c[0], c[2], st,
-                   ref, over, nearest[0], nearest[1], nearest[2]);
-    }
+    m.query->findNearestPoly(c, ext, &filter, &ref, nearest, &over);
     return ref != 0 && over;
 }
 
@@ -333,6 +319,7 @@ int main(int argc, char** argv)
     app.add_option("--shared", shared, "../shared folder, for rooms built from its furniture");
     CLI11_PARSE(app, argc, argv);
 
+    std::vector<std::string> breakdown;
     std::vector<Case> cases{{"procedural 3x3 m", room(3.0, 3, 1)},
                             {"procedural 6x6 m", room(6.0, 6, 1)},
                             {"procedural 12x12 m", room(12.0, 12, 4)}};
@@ -450,6 +437,17 @@ int main(int argc, char** argv)
                    c.name, scene.num_triangles(), mo, m5, mo / m5, m2, mo / m2, ours_us, detour_us,
                    ours_us / detour_us, map_us, iou(0), iou(1), iou(2));
         g_sink = sink;
+        const auto& ls = nav.loose_stats;
+        breakdown.push_back(fmt::format("| {} | {} | {} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {} |", c.name,
+                                        ls.blocking_triangles, ls.obstacle_polygons, ls.ms_footprints,
+                                        ls.ms_dilation, ls.ms_triangulation, ls.ms_index, ls.triangles));
+    }
+    fmt::print(
+        "\nWhere our loose-navmesh build went (last run):\n\n| scene | blocking tris | obstacles | "
+        "footprints ms | "
+        "dilation ms | triangulation ms | index ms | nav triangles |\n|---|---|---|---|---|---|---|---|\n");
+    for (const auto& line : breakdown) {
+        fmt::print("{}\n", line);
     }
     fmt::print("\nratio = ours / peer (below 1.00x: ours is faster). Build = loose (r 0.2) + tight (r 0.05) "
                "navmesh; "

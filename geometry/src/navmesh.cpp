@@ -285,7 +285,9 @@ MeshPoint Navmesh::closest_point(const Eigen::Vector2d& p, int component) const
     return best;
 }
 
-Navmesh build_navmesh(const Scene& scene, const NavmeshConfig& config, NavmeshBuildStats* stats)
+namespace {
+
+void check_config(const NavmeshConfig& config)
 {
     if (!(config.agent_radius >= 0.0) || !(config.agent_radius < 5.0)) {
         throw GeometryError(fmt::format("navmesh: agent_radius {} m is outside [0, 5)", config.agent_radius));
@@ -298,8 +300,13 @@ Navmesh build_navmesh(const Scene& scene, const NavmeshConfig& config, NavmeshBu
         throw GeometryError(fmt::format("navmesh: disc_segments {} must be a multiple of 4 in [8, 1024]",
                                         config.disc_segments));
     }
+}
+
+Navmesh build_from_footprints(const detail::Footprints& footprints, const NavmeshConfig& config,
+                              NavmeshBuildStats* stats)
+{
     const auto t0 = std::chrono::steady_clock::now();
-    const detail::FreeSpace free = detail::compute_free_space(scene, config);
+    const detail::FreeSpace free = detail::compute_free_space(footprints, config);
     const auto t1 = std::chrono::steady_clock::now();
     std::vector<Eigen::Vector2d> vertices;
     std::vector<std::array<int, 3>> triangles;
@@ -315,22 +322,35 @@ Navmesh build_navmesh(const Scene& scene, const NavmeshConfig& config, NavmeshBu
         stats->components = mesh.num_components();
         stats->walkable_area = mesh.area();
         stats->ms_footprints = free.ms_footprints;
-        stats->ms_dilation = free.ms_dilation;
+        stats->ms_dilation = ms(t0, t1);
         stats->ms_triangulation = ms(t1, t2);
         stats->ms_index = ms(t2, t3);
-        stats->ms_total = ms(t0, t3);
+        stats->ms_total = free.ms_footprints + ms(t0, t3);
     }
     return mesh;
+}
+
+} // namespace
+
+Navmesh build_navmesh(const Scene& scene, const NavmeshConfig& config, NavmeshBuildStats* stats)
+{
+    check_config(config);
+    return build_from_footprints(*detail::compute_footprints(scene, config), config, stats);
 }
 
 SceneNavmeshes build_scene_navmeshes(const Scene& scene, double loose_radius, double tight_radius,
                                      NavmeshConfig base)
 {
+    // Footprints do not depend on the radius: computed once for both meshes.
     SceneNavmeshes out;
     base.agent_radius = loose_radius;
-    out.loose = build_navmesh(scene, base, &out.loose_stats);
-    base.agent_radius = tight_radius;
-    out.tight = build_navmesh(scene, base, &out.tight_stats);
+    check_config(base);
+    NavmeshConfig tight = base;
+    tight.agent_radius = tight_radius;
+    check_config(tight);
+    const detail::FootprintsPtr footprints = detail::compute_footprints(scene, base);
+    out.loose = build_from_footprints(*footprints, base, &out.loose_stats);
+    out.tight = build_from_footprints(*footprints, tight, &out.tight_stats);
     return out;
 }
 

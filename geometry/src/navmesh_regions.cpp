@@ -86,8 +86,7 @@ struct Segment2 {
 
 /// The footprint of one clipped piece: its convex hull when it has an area, else (vertical geometry,
 /// e.g. a zero-thickness wall) the segment it projects to. Returns 0 (nothing), 1 (area) or 2 (segment).
-int footprint(const std::array<Eigen::Vector3d, 5>& piece, int n, double half_width, Polygon& out,
-              Segment2& seg)
+int footprint(const std::array<Eigen::Vector3d, 5>& piece, int n, Polygon& out, Segment2& seg)
 {
     std::vector<IK::Point_2> pts, hull;
     for (int i = 0; i < n; ++i) {
@@ -120,7 +119,9 @@ int footprint(const std::array<Eigen::Vector3d, 5>& piece, int n, double half_wi
         }
         area *= 0.5;
     }
-    if (hull.size() >= 3 && 2.0 * area / length >= 2.0 * half_width) {
+    // Anything wider than a nanometre keeps its area; only truly vertical pieces become segments
+    // (their dilation is exact as segments, so no thickness needs inventing).
+    if (hull.size() >= 3 && 2.0 * area / length >= 1e-9) {
         out = to_exact(hull);
         return 1;
     }
@@ -199,46 +200,135 @@ Polygon2 to_double(const Polygon& poly)
     return out;
 }
 
-/// True when every point of s lies in the closed region (vertical faces of closed furniture lie on
-/// its footprint's boundary and add nothing). s is cut where it crosses the region's boundary, and
-/// the middle of each piece is classified exactly.
-bool covered(const Segment2& s, const PolygonSet& region, const std::vector<Segment2>& boundary)
+/// The boundary segments of a region (cycles: outer boundaries and holes) in a uniform grid, for
+/// the coverage test of thin pieces: which cells a segment touches, and ray parity for inside.
+class BoundaryGrid {
+public:
+    explicit BoundaryGrid(std::vector<Segment2> edges) : edges_(std::move(edges))
+    {
+        if (edges_.empty()) {
+            return;
+        }
+        lo_ = hi_ = edges_.front().a;
+        for (const auto& e : edges_) {
+            lo_ = lo_.cwiseMin(e.a).cwiseMin(e.b);
+            hi_ = hi_.cwiseMax(e.a).cwiseMax(e.b);
+        }
+        const Eigen::Vector2d ext = (hi_ - lo_).cwiseMax(1e-6);
+        cell_ = std::max(std::sqrt(ext.x() * ext.y() / static_cast<double>(edges_.size())), 1e-3);
+        w_ = std::min(4096, static_cast<int>(ext.x() / cell_) + 1);
+        h_ = std::min(4096, static_cast<int>(ext.y() / cell_) + 1);
+        cells_.resize(static_cast<std::size_t>(w_) * static_cast<std::size_t>(h_));
+        for (int i = 0; i < static_cast<int>(edges_.size()); ++i) {
+            const auto& e = edges_[static_cast<std::size_t>(i)];
+            const auto [x0, y0] = cell_of(e.a.cwiseMin(e.b));
+            const auto [x1, y1] = cell_of(e.a.cwiseMax(e.b));
+            for (int y = y0; y <= y1; ++y) {
+                for (int x = x0; x <= x1; ++x) {
+                    cells_[static_cast<std::size_t>(y) * static_cast<std::size_t>(w_) +
+                           static_cast<std::size_t>(x)]
+                        .push_back(i);
+                }
+            }
+        }
+    }
+
+    /// Calls f(edge) for every edge whose cells meet the box [a, b] (an edge may come twice).
+    template <class F> void for_edges_near(const Eigen::Vector2d& a, const Eigen::Vector2d& b, F&& f) const
+    {
+        if (edges_.empty()) {
+            return;
+        }
+        const auto [x0, y0] = cell_of(a.cwiseMin(b));
+        const auto [x1, y1] = cell_of(a.cwiseMax(b));
+        for (int y = y0; y <= y1; ++y) {
+            for (int x = x0; x <= x1; ++x) {
+                for (const int i : cells_[static_cast<std::size_t>(y) * static_cast<std::size_t>(w_) +
+                                          static_cast<std::size_t>(x)]) {
+                    f(edges_[static_cast<std::size_t>(i)]);
+                }
+            }
+        }
+    }
+
+    bool on_boundary(const Eigen::Vector2d& p, double eps) const
+    {
+        bool on = false;
+        const Eigen::Vector2d pad = Eigen::Vector2d::Constant(eps);
+        for_edges_near(p - pad, p + pad, [&](const Segment2& e) {
+            const Eigen::Vector2d f = e.b - e.a;
+            const double len2 = f.squaredNorm();
+            const double u = len2 > 0 ? std::clamp((p - e.a).dot(f) / len2, 0.0, 1.0) : 0.0;
+            on = on || (e.a + u * f - p).squaredNorm() <= eps * eps;
+        });
+        return on;
+    }
+
+    /// Even-odd test with a ray towards +x (edges counted once: the ray meets each row of cells).
+    bool inside(const Eigen::Vector2d& p) const
+    {
+        if (edges_.empty() || p.x() > hi_.x() || p.y() < lo_.y() || p.y() > hi_.y()) {
+            return false;
+        }
+        const auto [x0, y] = cell_of(p);
+        bool in = false;
+        for (int x = x0; x < w_; ++x) {
+            for (const int i : cells_[static_cast<std::size_t>(y) * static_cast<std::size_t>(w_) +
+                                      static_cast<std::size_t>(x)]) {
+                const auto& e = edges_[static_cast<std::size_t>(i)];
+                // Count an edge only in the first cell of this row that it touches at or right of p.
+                const int first = std::max(x0, cell_of(e.a.cwiseMin(e.b)).first);
+                if (x != first) {
+                    continue;
+                }
+                if ((e.a.y() > p.y()) != (e.b.y() > p.y()) &&
+                    p.x() < (e.b.x() - e.a.x()) * (p.y() - e.a.y()) / (e.b.y() - e.a.y()) + e.a.x()) {
+                    in = !in;
+                }
+            }
+        }
+        return in;
+    }
+
+private:
+    std::pair<int, int> cell_of(const Eigen::Vector2d& p) const
+    {
+        return {std::clamp(static_cast<int>((p.x() - lo_.x()) / cell_), 0, w_ - 1),
+                std::clamp(static_cast<int>((p.y() - lo_.y()) / cell_), 0, h_ - 1)};
+    }
+
+    std::vector<Segment2> edges_;
+    Eigen::Vector2d lo_ = Eigen::Vector2d::Zero(), hi_ = Eigen::Vector2d::Zero();
+    double cell_ = 1.0;
+    int w_ = 0, h_ = 0;
+    std::vector<std::vector<int>> cells_;
+};
+
+/// True when every point of s lies in the closed region bounded by `boundary` (vertical faces of
+/// closed furniture lie on their footprint's edge and add nothing). s is cut where it crosses the
+/// boundary, and both ends and the middle of every piece are classified. Clipping rounds points of
+/// a vertical face off its footprint's edge by ~1e-16 m: within a nanometre counts as on it.
+bool covered(const Segment2& s, const BoundaryGrid& boundary)
 {
     std::vector<double> cuts{0.0, 1.0};
     const Eigen::Vector2d d = s.b - s.a;
-    for (const auto& e : boundary) {
+    boundary.for_edges_near(s.a, s.b, [&](const Segment2& e) {
         const Eigen::Vector2d f = e.b - e.a;
         const double den = d.x() * f.y() - d.y() * f.x();
         if (std::abs(den) < 1e-15) {
-            continue; // parallel (or collinear: then the pieces' midpoints decide)
+            return; // parallel (or collinear: then the pieces' midpoints decide)
         }
         const Eigen::Vector2d w = e.a - s.a;
         const double t = (w.x() * f.y() - w.y() * f.x()) / den, u = (w.x() * d.y() - w.y() * d.x()) / den;
         if (t > 0.0 && t < 1.0 && u >= -1e-12 && u <= 1.0 + 1e-12) {
             cuts.push_back(t);
         }
-    }
+    });
     std::sort(cuts.begin(), cuts.end());
     for (std::size_t i = 0; i <= cuts.size(); ++i) {
-        // Both ends, and the middle of every piece.
         const double t = i == cuts.size() ? 1.0 : (i == 0 ? 0.0 : 0.5 * (cuts[i - 1] + cuts[i]));
         const Eigen::Vector2d p = s.a + t * d;
-        if (region.oriented_side(Point(p.x(), p.y())) != CGAL::ON_NEGATIVE_SIDE) {
-            continue;
-        }
-        // Clipping rounds points of a vertical face off its footprint's edge by ~1e-16 m: within
-        // a nanometre of the boundary counts as on it.
-        bool on_boundary = false;
-        for (const auto& e : boundary) {
-            const Eigen::Vector2d f = e.b - e.a;
-            const double len2 = f.squaredNorm();
-            const double u = len2 > 0 ? std::clamp((p - e.a).dot(f) / len2, 0.0, 1.0) : 0.0;
-            if ((e.a + u * f - p).squaredNorm() < 1e-18) {
-                on_boundary = true;
-                break;
-            }
-        }
-        if (!on_boundary) {
+        if (!boundary.on_boundary(p, 1e-9) && !boundary.inside(p)) {
             return false;
         }
     }
@@ -314,10 +404,23 @@ PolygonSet floor_region(const Scene& scene, const NavmeshConfig& cfg, const AABB
 
 } // namespace
 
-FreeSpace compute_free_space(const Scene& scene, const NavmeshConfig& cfg)
+struct Footprints {
+    PolygonSet obstacles;       // union of the area footprints
+    std::vector<Segment2> thin; // vertical-only pieces
+    PolygonSet floor;
+    std::size_t blocking_triangles = 0;
+    double ms = 0.0;
+};
+
+void FootprintsDeleter::operator()(Footprints* f) const
 {
-    FreeSpace result;
-    auto t0 = std::chrono::steady_clock::now();
+    std::default_delete<Footprints>()(f);
+}
+
+FootprintsPtr compute_footprints(const Scene& scene, const NavmeshConfig& cfg)
+{
+    FootprintsPtr result(new Footprints());
+    const auto t0 = std::chrono::steady_clock::now();
 
     const AABB bounds = scene.bounds();
     if (bounds.empty()) {
@@ -332,7 +435,7 @@ FreeSpace compute_free_space(const Scene& scene, const NavmeshConfig& cfg)
 
     // 1. Footprints.
     std::vector<Polygon> footprints;
-    std::vector<Segment2> thin; // vertical-only pieces
+    std::vector<Segment2>& thin = result->thin;
     std::array<Eigen::Vector3d, 5> piece;
     for (const auto& obj : scene.objects) {
         validate_mesh(obj.mesh, fmt::format("object '{}'", obj.id));
@@ -345,10 +448,10 @@ FreeSpace compute_free_space(const Scene& scene, const NavmeshConfig& cfg)
             if (n == 0) {
                 continue;
             }
-            ++result.blocking_triangles;
+            ++result->blocking_triangles;
             Polygon fp;
             Segment2 seg;
-            const int kind = footprint(piece, n, cfg.thin_wall_half_width, fp, seg);
+            const int kind = footprint(piece, n, fp, seg);
             if (kind == 1) {
                 footprints.push_back(std::move(fp));
             } else if (kind == 2) {
@@ -356,28 +459,33 @@ FreeSpace compute_free_space(const Scene& scene, const NavmeshConfig& cfg)
             }
         }
     }
-    if (cfg.agent_radius <= 0.0) {
-        for (const auto& sg : thin) {
-            footprints.push_back(slab(sg, cfg.thin_wall_half_width));
-        }
-    }
-    PolygonSet obstacles;
-    obstacles.join(footprints.begin(), footprints.end());
-    result.obstacle_polygons = obstacles.number_of_polygons_with_holes();
+    result->obstacles.join(footprints.begin(), footprints.end());
 
     // 2. The floor.
-    const PolygonSet floor = floor_region(scene, cfg, bounds);
-    if (floor.is_empty()) {
+    result->floor = floor_region(scene, cfg, bounds);
+    if (result->floor.is_empty()) {
         throw GeometryError(fmt::format("scene '{}': no floor found", scene.name));
     }
-    result.ms_footprints = ms_since(t0);
+    result->ms = ms_since(t0);
+    return result;
+}
+
+FreeSpace compute_free_space(const Footprints& fp, const NavmeshConfig& cfg)
+{
+    FreeSpace result;
+    result.blocking_triangles = fp.blocking_triangles;
+    result.obstacle_polygons = fp.obstacles.number_of_polygons_with_holes();
+    result.ms_footprints = fp.ms;
+    const PolygonSet& obstacles = fp.obstacles;
+    const PolygonSet& floor = fp.floor;
+    const std::vector<Segment2>& thin = fp.thin;
 
     // 3. Dilation by the agent disc D; free floor = floor \ (obstacles ⊕ D) \ (∂floor ⊕ D).
     // A hole-free obstacle is dilated by CGAL's Minkowski sum of two simple polygons. CGAL 5.5's
     // sum for polygons with holes throws std::bad_array_new_length on some inputs, so those, the
     // floor's boundary and the thin (vertical) pieces use P ⊕ D = P ∪ (∂P ⊕ D): each boundary
     // segment ⊕ D is the convex hull of D at both ends, exact without an invented thickness.
-    t0 = std::chrono::steady_clock::now();
+    const auto t0 = std::chrono::steady_clock::now();
     PolygonSet free_space = floor;
     if (cfg.agent_radius > 0.0) {
         const std::vector<Eigen::Vector2d> disc = disc_polygon(cfg.agent_radius, cfg.disc_segments);
@@ -411,8 +519,9 @@ FreeSpace compute_free_space(const Scene& scene, const NavmeshConfig& cfg)
                 collect_edges(*h, obstacle_boundary);
             }
         }
+        const BoundaryGrid boundary_grid(std::move(obstacle_boundary));
         for (const auto& t : thin) {
-            if (!covered(t, obstacles, obstacle_boundary)) {
+            if (!covered(t, boundary_grid)) {
                 edges.push_back(t);
             }
         }
@@ -431,7 +540,14 @@ FreeSpace compute_free_space(const Scene& scene, const NavmeshConfig& cfg)
         dilated.join(capsules.begin(), capsules.end());
         free_space.difference(dilated);
     } else {
-        free_space.difference(obstacles);
+        // No clearance: a zero-thickness wall still has to cut the floor, as a thin slab.
+        PolygonSet blocked = obstacles;
+        std::vector<Polygon> slabs;
+        for (const auto& sg : thin) {
+            slabs.push_back(slab(sg, cfg.thin_wall_half_width));
+        }
+        blocked.join(slabs.begin(), slabs.end());
+        free_space.difference(blocked);
     }
     std::vector<Pwh> free_pwh;
     free_space.polygons_with_holes(std::back_inserter(free_pwh));

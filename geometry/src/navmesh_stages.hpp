@@ -5,6 +5,7 @@
 #include <inhabit/geometry/navmesh.hpp>
 
 #include <array>
+#include <memory>
 #include <vector>
 
 namespace inhabit::geometry::detail {
@@ -22,8 +23,17 @@ struct FreeSpace {
     double ms_dilation = 0.0;
 };
 
-/// Stages 1-3: footprints of blocking geometry → union → dilation by the agent disc → free floor.
-FreeSpace compute_free_space(const Scene& scene, const NavmeshConfig& config);
+/// Stages 1-2, independent of the agent radius (so the loose and tight navmeshes share them):
+/// footprints of blocking geometry and their union, and the floor. Opaque: CGAL inside.
+struct Footprints;
+struct FootprintsDeleter {
+    void operator()(Footprints* f) const;
+};
+using FootprintsPtr = std::unique_ptr<Footprints, FootprintsDeleter>;
+FootprintsPtr compute_footprints(const Scene& scene, const NavmeshConfig& config);
+
+/// Stage 3: dilation by the agent disc → free floor.
+FreeSpace compute_free_space(const Footprints& footprints, const NavmeshConfig& config);
 
 /// Stage 4: constrained Delaunay triangulation of the free floor; triangles only (CCW).
 void triangulate_free_space(const std::vector<PolygonWithHoles2>& regions,

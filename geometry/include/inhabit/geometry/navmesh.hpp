@@ -96,7 +96,8 @@ private:
 /// Builds the navmesh of a scene. Throws GeometryError on bad configuration or input.
 Navmesh build_navmesh(const Scene& scene, const NavmeshConfig& config, NavmeshBuildStats* stats = nullptr);
 
-/// The two navmeshes the method uses: loose for paths, tight for walkability maps.
+/// The two navmeshes the method uses: loose for paths, tight for walkability maps. The footprints
+/// are computed once for both (each mesh's stats report that shared time as its ms_footprints).
 struct SceneNavmeshes {
     Navmesh loose;
     Navmesh tight;
