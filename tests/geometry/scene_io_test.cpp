@@ -95,6 +95,31 @@ TEST_F(SceneIo, BadFilesGiveErrorsThatNameTheFile)
     expect_error(write("huge.obj", obj_box(1000.0, 1.0, 1.0)), "unit scale");
 }
 
+TEST_F(SceneIo, OpenAndNonManifoldMeshesLoadAndBlock)
+{
+    // An open box (no lid, no bottom) whose rim shares one edge among three faces (non-manifold).
+    const fs::path f =
+        write("open.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+                          "v 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\nv 0.5 -0.5 1\n"
+                          "f 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n"
+                          "f 5 6 9\n");
+    ig::MeshLoadOptions opt;
+    opt.recentre = true;
+    ig::Scene s;
+    s.floor.push_back({{-2, -2}, {2, -2}, {2, 2}, {-2, 2}});
+    ig::SceneObject o;
+    o.id = "open";
+    o.mesh = ig::load_mesh_file(f, opt).mesh;
+    s.objects.push_back(o);
+    const ig::Navmesh nav = ig::build_navmesh(s, {});
+    EXPECT_FALSE(nav.is_walkable({0.45, 0.0})); // just outside the walls, within r
+    // Its walls are zero-thickness quads: they still block, and the inside is an enclosed island.
+    EXPECT_TRUE(nav.is_walkable({0.0, 0.0}));
+    EXPECT_EQ(nav.num_components(), 2u);
+    EXPECT_FALSE(nav.is_walkable({0.35, 0.0})); // within r of a wall, inside
+    EXPECT_TRUE(nav.is_walkable({1.5, 1.5}));
+}
+
 TEST_F(SceneIo, DuplicateAndDegenerateTrianglesAreCleaned)
 {
     const fs::path f = write("dup.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 2 3 1\nf 1 2 4\n");
