@@ -485,7 +485,6 @@ FreeSpace compute_free_space(const Footprints& fp, const NavmeshConfig& cfg)
     // sum for polygons with holes throws std::bad_array_new_length on some inputs, so those, the
     // floor's boundary and the thin (vertical) pieces use P ⊕ D = P ∪ (∂P ⊕ D): each boundary
     // segment ⊕ D is the convex hull of D at both ends, exact without an invented thickness.
-    const auto t0 = std::chrono::steady_clock::now();
     PolygonSet free_space = floor;
     if (cfg.agent_radius > 0.0) {
         const std::vector<Eigen::Vector2d> disc = disc_polygon(cfg.agent_radius, cfg.disc_segments);
@@ -559,7 +558,6 @@ FreeSpace compute_free_space(const Footprints& fp, const NavmeshConfig& cfg)
         }
         result.regions.push_back(std::move(out));
     }
-    result.ms_dilation = ms_since(t0);
     return result;
 }
 

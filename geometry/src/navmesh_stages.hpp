@@ -20,7 +20,6 @@ struct FreeSpace {
     std::size_t blocking_triangles = 0;
     std::size_t obstacle_polygons = 0;
     double ms_footprints = 0.0;
-    double ms_dilation = 0.0;
 };
 
 /// Stages 1-2, independent of the agent radius (so the loose and tight navmeshes share them):
