@@ -12,3 +12,8 @@ add_executable(inhabit-bench-navmesh navmesh_bench.cpp)
 target_link_libraries(inhabit-bench-navmesh PRIVATE inhabit_geometry recast_peer CLI11::CLI11 fmt::fmt)
 target_compile_definitions(inhabit-bench-navmesh PRIVATE INHABIT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 inhabit_target_defaults(inhabit-bench-navmesh)
+
+add_executable(inhabit-bench-sdf sdf_bench.cpp)
+target_link_libraries(inhabit-bench-sdf PRIVATE inhabit_geometry CLI11::CLI11 fmt::fmt)
+target_compile_definitions(inhabit-bench-sdf PRIVATE INHABIT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+inhabit_target_defaults(inhabit-bench-sdf)

@@ -1,4 +1,4 @@
-# inhabit_geometry: scenes, navmeshes, paths, walkability maps (and SDFs, later).
+# inhabit_geometry: scenes, navmeshes, paths, walkability maps, signed distance fields.
 # The CGAL translation units (navmesh_regions, navmesh_triangulate) are the slow ones to compile.
 inhabit_library(inhabit_geometry
   SOURCES
@@ -13,5 +13,8 @@ inhabit_library(inhabit_geometry
     src/procedural.cpp
     src/scene_io.cpp
     src/assets.cpp
+    src/sdf.cpp
+    src/sdf_cache.cpp
+    src/winding_number.cpp
   DEPS Eigen3::Eigen
-  PRIVATE_DEPS CGAL::CGAL assimp::assimp nlohmann_json::nlohmann_json fmt::fmt)
+  PRIVATE_DEPS CGAL::CGAL fcl assimp::assimp nlohmann_json::nlohmann_json fmt::fmt)

@@ -13,7 +13,7 @@ function(inhabit_test name)
 endfunction()
 
 inhabit_test(idl_test SOURCES idl/heartbeat_test.cpp DEPS inhabit_idl LABELS idl)
-inhabit_test(geometry_test SOURCES geometry/navmesh_test.cpp geometry/procedural_test.cpp geometry/scene_io_test.cpp DEPS inhabit_geometry LABELS geometry)
+inhabit_test(geometry_test SOURCES geometry/navmesh_test.cpp geometry/procedural_test.cpp geometry/scene_io_test.cpp geometry/sdf_test.cpp DEPS inhabit_geometry LABELS geometry)
 inhabit_test(repo_test SOURCES repo/repo_test.cpp LABELS repo)
 
 # The loader + navmesh fuzz target: replayed on deterministic inputs in every test run; with

@@ -150,6 +150,98 @@ MeshCleanReport clean_mesh(TriangleMesh& mesh, double area_epsilon)
     return report;
 }
 
+OrientReport orient_outward(TriangleMesh& mesh)
+{
+    OrientReport report;
+    const std::size_t n = mesh.faces.size();
+    report.part.assign(n, -1);
+    const std::vector<Eigen::Vector3i> original = mesh.faces;
+    // Directed edge (a, b) → faces using it; an undirected edge joins the faces of both directions.
+    struct EdgeHash {
+        std::size_t operator()(const std::pair<int, int>& e) const
+        {
+            return std::hash<long long>()((static_cast<long long>(e.first) << 32) ^ static_cast<unsigned>(e.second));
+        }
+    };
+    std::unordered_map<std::pair<int, int>, std::vector<int>, EdgeHash> edge_faces;
+    edge_faces.reserve(3 * n);
+    auto key = [](int a, int b) { return a < b ? std::pair{a, b} : std::pair{b, a}; };
+    for (std::size_t f = 0; f < n; ++f) {
+        for (int k = 0; k < 3; ++k) {
+            edge_faces[key(mesh.faces[f][k], mesh.faces[f][(k + 1) % 3])].push_back(static_cast<int>(f));
+        }
+    }
+    // True if face f walks the edge (a, b) from a to b.
+    auto walks = [&](int f, int a, int b) {
+        const auto& t = mesh.faces[static_cast<std::size_t>(f)];
+        for (int k = 0; k < 3; ++k) {
+            if (t[k] == a && t[(k + 1) % 3] == b) {
+                return true;
+            }
+        }
+        return false;
+    };
+    std::vector<int> stack;
+    for (std::size_t seed = 0; seed < n; ++seed) {
+        if (report.part[seed] >= 0) {
+            continue;
+        }
+        const int part = static_cast<int>(report.parts++);
+        std::vector<int> members;
+        report.part[seed] = part;
+        stack.push_back(static_cast<int>(seed));
+        while (!stack.empty()) {
+            const int f = stack.back();
+            stack.pop_back();
+            members.push_back(f);
+            const Eigen::Vector3i t = mesh.faces[static_cast<std::size_t>(f)];
+            for (int k = 0; k < 3; ++k) {
+                const int a = t[k];
+                const int b = t[(k + 1) % 3];
+                const auto& around = edge_faces[key(a, b)];
+                for (const int g : around) {
+                    if (report.part[static_cast<std::size_t>(g)] >= 0) {
+                        continue;
+                    }
+                    report.part[static_cast<std::size_t>(g)] = part;
+                    // Only a manifold edge says which way the neighbour should face; across a
+                    // non-manifold one (three or more faces) the parts merely touch.
+                    if (around.size() == 2 && walks(g, a, b)) {
+                        auto& h = mesh.faces[static_cast<std::size_t>(g)];
+                        std::swap(h[1], h[2]);
+                    }
+                    stack.push_back(g);
+                }
+            }
+        }
+        // Signed volume about the part's centroid: a closed part facing outwards has a positive one,
+        // an open shell (a box without its lid) nearly so.
+        Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+        for (const int f : members) {
+            for (int k = 0; k < 3; ++k) {
+                centroid += mesh.vertices[static_cast<std::size_t>(mesh.faces[static_cast<std::size_t>(f)][k])];
+            }
+        }
+        centroid /= 3.0 * static_cast<double>(members.size());
+        double volume = 0.0;
+        for (const int f : members) {
+            const auto& t = mesh.faces[static_cast<std::size_t>(f)];
+            volume += (mesh.vertices[t[0]] - centroid)
+                          .dot((mesh.vertices[t[1]] - centroid).cross(mesh.vertices[t[2]] - centroid));
+        }
+        if (volume < 0.0) {
+            for (const int f : members) {
+                auto& h = mesh.faces[static_cast<std::size_t>(f)];
+                std::swap(h[1], h[2]);
+            }
+        }
+    }
+    for (std::size_t f = 0; f < n; ++f) {
+        report.flipped += original[f] != mesh.faces[f] ? 1u : 0u;
+    }
+    return report;
+}
+
 TriangleMesh make_box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi)
 {
     TriangleMesh m;
@@ -187,6 +279,36 @@ TriangleMesh make_cylinder(const Eigen::Vector3d& base, double radius, double he
         m.faces.emplace_back(b0, t1, t0);
         m.faces.emplace_back(bottom, b1, b0);
         m.faces.emplace_back(bottom + 1, t0, t1);
+    }
+    return m;
+}
+
+TriangleMesh make_sphere(const Eigen::Vector3d& centre, double radius, int rings, int segments)
+{
+    if (rings < 2 || segments < 3 || !(radius > 0.0)) {
+        throw GeometryError(fmt::format("make_sphere: need rings >= 2, segments >= 3 and radius > 0 (got {}, {}, {})",
+                                        rings, segments, radius));
+    }
+    TriangleMesh m;
+    m.vertices.push_back(centre + Eigen::Vector3d(0, 0, radius));
+    for (int r = 1; r < rings; ++r) {
+        const double theta = std::numbers::pi * r / rings;
+        for (int s = 0; s < segments; ++s) {
+            const double phi = 2.0 * std::numbers::pi * s / segments;
+            m.vertices.push_back(centre + radius * Eigen::Vector3d(std::sin(theta) * std::cos(phi),
+                                                                    std::sin(theta) * std::sin(phi), std::cos(theta)));
+        }
+    }
+    m.vertices.push_back(centre - Eigen::Vector3d(0, 0, radius));
+    const int south = static_cast<int>(m.vertices.size()) - 1;
+    auto at = [&](int r, int s) { return 1 + (r - 1) * segments + (s % segments); };
+    for (int s = 0; s < segments; ++s) {
+        m.faces.emplace_back(0, at(1, s), at(1, s + 1));
+        for (int r = 1; r + 1 < rings; ++r) {
+            m.faces.emplace_back(at(r, s), at(r + 1, s), at(r + 1, s + 1));
+            m.faces.emplace_back(at(r, s), at(r + 1, s + 1), at(r, s + 1));
+        }
+        m.faces.emplace_back(south, at(rings - 1, s + 1), at(rings - 1, s));
     }
     return m;
 }

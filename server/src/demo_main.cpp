@@ -1,9 +1,11 @@
 // inhabit-demo: the main job. Runs the pipeline as far as it exists today on the bundled demo
 // scene and prints what it did: scene → loose and tight navmeshes → a collision-free path across
-// the room → a walkability map along it.
+// the room → a walkability map along it → the signed distance fields of the objects a person can
+// sit or lie on, built once and then loaded from the on-disk cache.
 #include <inhabit/geometry/navmesh.hpp>
 #include <inhabit/geometry/path.hpp>
 #include <inhabit/geometry/scene_io.hpp>
+#include <inhabit/geometry/sdf_cache.hpp>
 #include <inhabit/geometry/walkability.hpp>
 
 #include <CLI/CLI.hpp>
@@ -46,7 +48,59 @@ std::filesystem::path default_scene(const char* argv0)
     return dirs.back() / rel;
 }
 
-int run(const std::filesystem::path& scene_file, double loose_radius, double tight_radius)
+/// $INHABIT_CACHE_DIR, then $XDG_CACHE_HOME/inhabit, then ~/.cache/inhabit, then the temp folder.
+std::filesystem::path default_cache_dir()
+{
+    namespace fs = std::filesystem;
+    if (const char* env = std::getenv("INHABIT_CACHE_DIR"); env && *env) {
+        return env;
+    }
+    if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) {
+        return fs::path(xdg) / "inhabit";
+    }
+    if (const char* home = std::getenv("HOME"); home && *home) {
+        return fs::path(home) / ".cache" / "inhabit";
+    }
+    return fs::temp_directory_path() / "inhabit-cache";
+}
+
+void build_sdfs(const ig::Scene& scene, const std::filesystem::path& cache_dir, int resolution)
+{
+    ig::SdfCache cache(cache_dir / "sdf");
+    ig::SdfOptions options;
+    options.resolution = resolution;
+    fmt::print("Signed distance fields ({}^3 along the longest axis, margin {} m; cache {}):\n", resolution,
+               options.margin, cache.directory().string());
+    double total = 0.0;
+    for (const auto& o : scene.objects) {
+        if (!o.interactable) {
+            continue;
+        }
+        const ig::SdfCacheResult r = cache.get_or_build(o.mesh, options, o.id);
+        total += r.seconds;
+        const auto& s = r.grid.spec();
+        // A probe a user can check by eye: 0.3 m above the middle of the object's bounds (over a
+        // seat that is lower than the back, the distance is larger).
+        const ig::AABB b = o.mesh.bounds();
+        const Eigen::Vector3f above(static_cast<float>(b.center().x()), static_cast<float>(b.center().y()),
+                                    static_cast<float>(b.max.z() + 0.3));
+        fmt::print("  {:14} {:3}x{:3}x{:3} voxels of {:4.1f} mm, {:22} in {:7.1f} ms", o.id, s.dims.x(), s.dims.y(),
+                   s.dims.z(), 1000.0 * s.spacing, ig::to_string(r.status), 1000.0 * r.seconds);
+        if (r.status != ig::SdfCacheStatus::loaded) {
+            fmt::print(" (band {:.1f}%, {} part(s))",
+                       100.0 * static_cast<double>(r.stats.exact_voxels) / static_cast<double>(s.size()),
+                       r.stats.parts);
+        }
+        fmt::print("; sdf 0.3 m over its bounds: {:.3f} m\n", r.grid.value(above));
+        if (!r.reason.empty()) {
+            fmt::print("    note: {}\n", r.reason);
+        }
+    }
+    fmt::print("  all SDFs ready in {:.1f} ms\n", 1000.0 * total);
+}
+
+int run(const std::filesystem::path& scene_file, double loose_radius, double tight_radius,
+        const std::filesystem::path& cache_dir, int sdf_resolution)
 {
     const ig::Scene scene = ig::load_manifest(scene_file, scene_file.parent_path());
     fmt::print("Scene '{}' from {}: {} objects, {} triangles\n", scene.name, scene_file.string(),
@@ -108,6 +162,8 @@ int run(const std::filesystem::path& scene_file, double loose_radius, double tig
         }
         fmt::print("{}\n", row);
     }
+
+    build_sdfs(scene, cache_dir, sdf_resolution);
     return off_mesh == 0 ? 0 : 1;
 }
 
@@ -124,9 +180,15 @@ int main(int argc, char** argv)
         ->check(CLI::Range(0.0, 1.0));
     app.add_option("--tight-radius", tight, "agent radius of the walkability navmesh [m]")
         ->check(CLI::Range(0.0, 1.0));
+    std::string cache = default_cache_dir().string();
+    int sdf_resolution = 128;
+    app.add_option("--cache-dir", cache, "where SDFs and other derived data are cached")->capture_default_str();
+    app.add_option("--sdf-resolution", sdf_resolution, "SDF samples along an object's longest axis")
+        ->check(CLI::Range(8, 512))
+        ->capture_default_str();
     CLI11_PARSE(app, argc, argv);
     try {
-        return run(scene, loose, tight);
+        return run(scene, loose, tight, cache, sdf_resolution);
     } catch (const std::exception& e) {
         fmt::print(stderr, "inhabit-demo: {}\n", e.what());
         return 1;

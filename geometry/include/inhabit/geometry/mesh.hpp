@@ -59,10 +59,26 @@ void validate_mesh(const TriangleMesh& mesh, const std::string& what);
 /// multi-part meshes as they are: the navmesh and SDF builders handle those.
 MeshCleanReport clean_mesh(TriangleMesh& mesh, double area_epsilon = 1e-12);
 
+/// What orient_outward did.
+struct OrientReport {
+    std::vector<int> part;     // connected component of each face (sharing edges)
+    std::size_t parts = 0;
+    std::size_t flipped = 0;   // faces reversed
+};
+
+/// Makes the faces of each edge-connected part agree with their neighbours across manifold edges,
+/// then turns each part so its signed volume is positive (normals out). Parts that enclose nothing
+/// (flat sheets) keep the orientation of their first face. Call after clean_mesh (welded vertices).
+OrientReport orient_outward(TriangleMesh& mesh);
+
 /// An axis-aligned box [min, max] as 12 outward-facing triangles.
 TriangleMesh make_box(const Eigen::Vector3d& min, const Eigen::Vector3d& max);
 
 /// A closed cylinder along z with its base centred at `base` (n segments around).
 TriangleMesh make_cylinder(const Eigen::Vector3d& base, double radius, double height, int segments = 16);
+
+/// A closed UV sphere: `rings` latitude bands (>= 2) of `segments` (>= 3) quads, fans at the poles;
+/// 2·segments·(rings − 1) triangles.
+TriangleMesh make_sphere(const Eigen::Vector3d& centre, double radius, int rings = 16, int segments = 32);
 
 } // namespace inhabit::geometry

@@ -1,0 +1,258 @@
+#include <inhabit/geometry/error.hpp>
+#include <inhabit/geometry/sdf_cache.hpp>
+
+#include <fmt/format.h>
+
+#include <array>
+#include <bit>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <system_error>
+#include <unistd.h>
+
+namespace inhabit::geometry {
+
+static_assert(std::endian::native == std::endian::little, "the SDF file format is little-endian");
+
+namespace {
+
+// Algorithm revision folded into the key: a builder change must not reuse old grids.
+constexpr std::uint64_t algorithm_revision = 1;
+constexpr std::array<char, 8> magic{'I', 'N', 'H', 'B', 'S', 'D', 'F', '\0'};
+
+// FNV-1a-style mixing over 64-bit words in four independent lanes (so the multiplies overlap),
+// then the tail bytes and a splitmix64 avalanche: a checksum and a cache key, not a defence against
+// tampering. It runs at memory speed on a 30 MB grid.
+class Hasher {
+public:
+    void bytes(const void* data, std::size_t n)
+    {
+        constexpr std::uint64_t prime = 0x100000001b3ULL;
+        const auto* p = static_cast<const unsigned char*>(data);
+        std::size_t i = 0;
+        for (; i + 32 <= n; i += 32) {
+            std::uint64_t w[4];
+            std::memcpy(w, p + i, 32);
+            for (int l = 0; l < 4; ++l) {
+                lane_[l] = (lane_[l] ^ w[l]) * prime;
+                lane_[l] ^= lane_[l] >> 29;
+            }
+        }
+        for (; i < n; ++i) {
+            lane_[0] = (lane_[0] ^ p[i]) * prime;
+        }
+        length_ += n;
+    }
+    template <class T>
+    void value(const T& v)
+    {
+        bytes(&v, sizeof(T));
+    }
+    std::uint64_t digest() const
+    {
+        std::uint64_t h = length_;
+        for (const std::uint64_t l : lane_) {
+            h = (h ^ l) * 0x9e3779b97f4a7c15ULL;
+            h ^= h >> 32;
+        }
+        h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ULL;
+        h = (h ^ (h >> 27)) * 0x94d049bb133111ebULL;
+        return h ^ (h >> 31);
+    }
+
+private:
+    std::uint64_t lane_[4] = {0xcbf29ce484222325ULL, 0x84222325cbf29ce4ULL, 0x9ce484222325cbf2ULL,
+                              0x2325cbf29ce48422ULL};
+    std::uint64_t length_ = 0;
+};
+
+struct Header {
+    std::array<char, 8> magic;
+    std::uint32_t version;
+    std::uint32_t reserved;
+    std::uint64_t key;
+    std::int32_t dims[3];
+    std::int32_t pad;
+    double origin[3];
+    double spacing;
+    std::uint64_t count;
+};
+static_assert(sizeof(Header) == 80);
+
+std::uint64_t checksum(const Header& header, const std::vector<float>& values, const std::vector<Eigen::Vector3f>& grads)
+{
+    Hasher h;
+    h.value(header);
+    h.bytes(values.data(), values.size() * sizeof(float));
+    h.bytes(grads.data(), grads.size() * sizeof(Eigen::Vector3f));
+    return h.digest();
+}
+
+} // namespace
+
+std::uint64_t sdf_cache_key(const TriangleMesh& mesh, const SdfOptions& options)
+{
+    Hasher h;
+    h.value(algorithm_revision);
+    h.value(mesh.vertices.size());
+    h.bytes(mesh.vertices.data(), mesh.vertices.size() * sizeof(Eigen::Vector3d));
+    h.value(mesh.faces.size());
+    h.bytes(mesh.faces.data(), mesh.faces.size() * sizeof(Eigen::Vector3i));
+    h.value(static_cast<int>(options.layout));
+    h.value(options.resolution);
+    h.value(options.margin);
+    h.value(options.band);
+    return h.digest();
+}
+
+void write_sdf_file(const std::filesystem::path& file, const SdfGrid& grid, std::uint64_t key)
+{
+    static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float));
+    const SdfGridSpec& s = grid.spec();
+    Header header{};
+    header.magic = magic;
+    header.version = sdf_file_version;
+    header.key = key;
+    for (int a = 0; a < 3; ++a) {
+        header.dims[a] = s.dims[a];
+        header.origin[a] = s.origin[a];
+    }
+    header.spacing = s.spacing;
+    header.count = grid.values().size();
+    const std::uint64_t sum = checksum(header, grid.values(), grid.gradients());
+
+    const std::filesystem::path tmp = file.string() + fmt::format(".tmp{}", ::getpid());
+    {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        out.write(reinterpret_cast<const char*>(&header), sizeof header);
+        out.write(reinterpret_cast<const char*>(grid.values().data()),
+                  static_cast<std::streamsize>(grid.values().size() * sizeof(float)));
+        out.write(reinterpret_cast<const char*>(grid.gradients().data()),
+                  static_cast<std::streamsize>(grid.gradients().size() * sizeof(Eigen::Vector3f)));
+        out.write(reinterpret_cast<const char*>(&sum), sizeof sum);
+        out.close();
+        if (!out) {
+            std::error_code ignored;
+            std::filesystem::remove(tmp, ignored);
+            throw GeometryError(fmt::format("cannot write SDF file '{}'", tmp.string()));
+        }
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, file, ec);
+    if (ec) {
+        std::filesystem::remove(tmp, ec);
+        throw GeometryError(fmt::format("cannot move SDF file into place at '{}'", file.string()));
+    }
+}
+
+SdfGrid read_sdf_file(const std::filesystem::path& file, std::uint64_t expected_key)
+{
+    std::ifstream in(file, std::ios::binary);
+    if (!in) {
+        throw SdfFileError(SdfFileError::Kind::unreadable, fmt::format("'{}' cannot be opened", file.string()));
+    }
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(file, ec);
+    Header header{};
+    if (ec || size < sizeof header || !in.read(reinterpret_cast<char*>(&header), sizeof header)) {
+        throw SdfFileError(SdfFileError::Kind::damaged, fmt::format("'{}' is truncated (no complete header)", file.string()));
+    }
+    if (header.magic != magic) {
+        throw SdfFileError(SdfFileError::Kind::damaged, fmt::format("'{}' is not an Inhabit SDF file", file.string()));
+    }
+    if (header.version != sdf_file_version) {
+        throw SdfFileError(SdfFileError::Kind::stale,
+            fmt::format("'{}' has format version {}, this build reads {}", file.string(), header.version, sdf_file_version));
+    }
+    if (header.key != expected_key) {
+        throw SdfFileError(SdfFileError::Kind::stale, fmt::format("'{}' was built from another mesh or other options", file.string()));
+    }
+    const auto dims_ok = [&] {
+        std::uint64_t n = 1;
+        for (const auto d : header.dims) {
+            if (d < 2 || d > 4096) {
+                return false;
+            }
+            n *= static_cast<std::uint64_t>(d);
+        }
+        return n == header.count;
+    }();
+    const std::uint64_t expected_size = sizeof header + header.count * 4 * sizeof(float) + sizeof(std::uint64_t);
+    if (!dims_ok || !(header.spacing > 0.0) || size != expected_size) {
+        throw SdfFileError(SdfFileError::Kind::damaged, fmt::format("'{}' is damaged or truncated ({} bytes, header says {})", file.string(), size,
+                                       dims_ok ? expected_size : 0));
+    }
+    std::vector<float> values(header.count);
+    std::vector<Eigen::Vector3f> grads(header.count);
+    std::uint64_t stored = 0;
+    in.read(reinterpret_cast<char*>(values.data()), static_cast<std::streamsize>(values.size() * sizeof(float)));
+    in.read(reinterpret_cast<char*>(grads.data()), static_cast<std::streamsize>(grads.size() * sizeof(Eigen::Vector3f)));
+    in.read(reinterpret_cast<char*>(&stored), sizeof stored);
+    if (!in) {
+        throw SdfFileError(SdfFileError::Kind::damaged, fmt::format("'{}' is truncated", file.string()));
+    }
+    if (checksum(header, values, grads) != stored) {
+        throw SdfFileError(SdfFileError::Kind::damaged, fmt::format("'{}' fails its checksum (damaged)", file.string()));
+    }
+    SdfGridSpec spec;
+    spec.dims = Eigen::Vector3i(header.dims[0], header.dims[1], header.dims[2]);
+    spec.origin = Eigen::Vector3d(header.origin[0], header.origin[1], header.origin[2]);
+    spec.spacing = header.spacing;
+    return SdfGrid(spec, std::move(values), std::move(grads));
+}
+
+std::string_view to_string(SdfCacheStatus s)
+{
+    switch (s) {
+    case SdfCacheStatus::loaded: return "loaded";
+    case SdfCacheStatus::built_missing: return "built (not cached yet)";
+    case SdfCacheStatus::built_stale: return "rebuilt (stale file)";
+    case SdfCacheStatus::built_corrupt: return "rebuilt (damaged file)";
+    }
+    return "?";
+}
+
+SdfCache::SdfCache(std::filesystem::path directory) : directory_(std::move(directory))
+{
+    std::error_code ec;
+    std::filesystem::create_directories(directory_, ec);
+    if (ec || !std::filesystem::is_directory(directory_)) {
+        throw GeometryError(fmt::format("SDF cache: cannot create directory '{}': {}", directory_.string(), ec.message()));
+    }
+}
+
+std::filesystem::path SdfCache::file_for(std::uint64_t key) const
+{
+    return directory_ / fmt::format("{:016x}.sdf", key);
+}
+
+SdfCacheResult SdfCache::get_or_build(const TriangleMesh& mesh, const SdfOptions& options, std::string_view what)
+{
+    const auto start = std::chrono::steady_clock::now();
+    SdfCacheResult r;
+    const std::uint64_t key = sdf_cache_key(mesh, options);
+    r.file = file_for(key);
+    std::error_code ec;
+    if (std::filesystem::exists(r.file, ec)) {
+        try {
+            r.grid = read_sdf_file(r.file, key);
+            r.status = SdfCacheStatus::loaded;
+        } catch (const SdfFileError& e) {
+            r.reason = e.what();
+            r.status = e.kind() == SdfFileError::Kind::stale ? SdfCacheStatus::built_stale : SdfCacheStatus::built_corrupt;
+        }
+    }
+    if (r.status != SdfCacheStatus::loaded) {
+        r.grid = build_sdf(mesh, options, what, &r.stats);
+        try {
+            write_sdf_file(r.file, r.grid, key);
+        } catch (const GeometryError& e) {
+            r.reason += (r.reason.empty() ? "" : "; ") + std::string(e.what());
+        }
+    }
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return r;
+}
+
+} // namespace inhabit::geometry
