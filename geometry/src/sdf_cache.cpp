@@ -217,8 +217,9 @@ SdfCache::SdfCache(std::filesystem::path directory) : directory_(std::move(direc
 {
     std::error_code ec;
     std::filesystem::create_directories(directory_, ec);
-    if (ec || !std::filesystem::is_directory(directory_)) {
-        throw GeometryError(fmt::format("SDF cache: cannot create directory '{}': {}", directory_.string(), ec.message()));
+    if (ec || !std::filesystem::is_directory(directory_, ec)) {
+        problem_ = fmt::format("SDF cache: cannot create directory '{}': {}", directory_.string(),
+                               ec ? ec.message() : "a file is in the way");
     }
 }
 
@@ -245,10 +246,14 @@ SdfCacheResult SdfCache::get_or_build(const TriangleMesh& mesh, const SdfOptions
     }
     if (r.status != SdfCacheStatus::loaded) {
         r.grid = build_sdf(mesh, options, what, &r.stats);
-        try {
-            write_sdf_file(r.file, r.grid, key);
-        } catch (const GeometryError& e) {
-            r.reason += (r.reason.empty() ? "" : "; ") + std::string(e.what());
+        if (!problem_.empty()) {
+            r.reason = problem_;
+        } else {
+            try {
+                write_sdf_file(r.file, r.grid, key);
+            } catch (const GeometryError& e) {
+                r.reason += (r.reason.empty() ? "" : "; ") + std::string(e.what());
+            }
         }
     }
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

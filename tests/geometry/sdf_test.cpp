@@ -521,6 +521,13 @@ TEST_F(SdfCacheTest, UnwritableCacheStillReturnsTheGrid)
     if (::geteuid() != 0) { // root writes anyway
         EXPECT_NE(r.reason.find("cannot write"), std::string::npos) << r.reason;
     }
+    // A cache folder that cannot exist (a file is in its place): built, not kept, said why.
+    std::ofstream(dir_ / "blocker") << "x";
+    ig::SdfCache blocked(dir_ / "blocker" / "sdf");
+    EXPECT_FALSE(blocked.usable());
+    const ig::SdfCacheResult b = blocked.get_or_build(mesh_, options_, "box");
+    EXPECT_FALSE(b.grid.empty());
+    EXPECT_NE(b.reason.find("cannot create"), std::string::npos) << b.reason;
 }
 
 } // namespace

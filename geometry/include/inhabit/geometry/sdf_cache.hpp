@@ -53,8 +53,10 @@ struct SdfCacheResult {
 
 class SdfCache {
 public:
-    /// Creates the directory if needed; throws GeometryError if it cannot.
+    /// Creates the directory if needed. If it cannot, grids are still built, just not kept
+    /// (`usable()` is false and every result's `reason` says why).
     explicit SdfCache(std::filesystem::path directory);
+    bool usable() const { return problem_.empty(); }
     const std::filesystem::path& directory() const { return directory_; }
     std::filesystem::path file_for(std::uint64_t key) const;
 
@@ -65,6 +67,7 @@ public:
 
 private:
     std::filesystem::path directory_;
+    std::string problem_;
 };
 
 } // namespace inhabit::geometry
