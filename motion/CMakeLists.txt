@@ -6,5 +6,11 @@ inhabit_library(inhabit_motion
     src/body.cpp
     src/bvh.cpp
     src/retarget.cpp
+    src/dataset.cpp
   DEPS inhabit_geometry Eigen3::Eigen
-  PRIVATE_DEPS fmt::fmt)
+  PRIVATE_DEPS fmt::fmt nlohmann_json::nlohmann_json)
+
+add_executable(inhabit-dataset tools/dataset_main.cpp)
+target_link_libraries(inhabit-dataset PRIVATE inhabit_motion CLI11::CLI11 fmt::fmt)
+target_compile_definitions(inhabit-dataset PRIVATE INHABIT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+inhabit_target_defaults(inhabit-dataset)

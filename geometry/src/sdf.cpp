@@ -685,6 +685,13 @@ float SdfGrid::value(const Eigen::Vector3f& p) const
     return cell.nan ? nan_f : trilinear(values_, spec_, cell);
 }
 
+bool SdfGrid::covers(const Eigen::Vector3f& p) const
+{
+    const Eigen::Vector3f lo = spec_.origin.cast<float>();
+    const Eigen::Vector3f hi = spec_.max_corner().cast<float>();
+    return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
+}
+
 Penetration SdfGrid::penetration(const Eigen::Ref<const Eigen::Matrix3Xf>& points) const
 {
     Penetration p;

@@ -56,8 +56,10 @@ std::array<Segment, num_segs> segments_of(const Skeleton& s)
     auto at = [&](Joint j) { return s.rest[static_cast<std::size_t>(index(j))]; };
     const Eigen::Vector3d up = Eigen::Vector3d::UnitZ(), fwd = Eigen::Vector3d::UnitY(), right = Eigen::Vector3d::UnitX();
     std::array<Segment, num_segs> g;
-    g[pelvis_seg] = {at(Joint::left_hip) + 0.02 * H * up, at(Joint::right_hip) + 0.02 * H * up, 0.07 * f * H,
-                     0.068 * f * H, 0.07 * f * H, 0.068 * f * H, up, index(Joint::pelvis), -1, false};
+    // Hip to hip, pulled in so its ends stay inside the thighs' outer edge.
+    const Eigen::Vector3d hip_in = 0.6 * (at(Joint::right_hip) - at(Joint::left_hip)) / 2.0;
+    g[pelvis_seg] = {at(Joint::left_hip) + hip_in + 0.025 * H * up, at(Joint::right_hip) - hip_in + 0.025 * H * up,
+                     0.068 * f * H, 0.062 * f * H, 0.068 * f * H, 0.062 * f * H, up, index(Joint::pelvis), -1, false};
     g[abdomen] = {at(Joint::pelvis) + 0.01 * H * up, at(Joint::spine2), 0.085 * f * H, 0.062 * f * H, 0.088 * f * H,
                   0.062 * f * H, right, index(Joint::spine1), index(Joint::spine2)};
     g[chest] = {at(Joint::spine2), at(Joint::spine3) + 0.055 * H * up, 0.092 * f * H, 0.066 * f * H, 0.085 * f * H,

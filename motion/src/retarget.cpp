@@ -124,9 +124,23 @@ const RetargetMap& mb_map()
     return m;
 }
 
+const RetargetMap& inhabit_map()
+{
+    static const RetargetMap m = [] {
+        RetargetMap r;
+        r.name = "inhabit";
+        r.axes = BvhAxes{};
+        for (int j = 0; j < kNumJoints; ++j) {
+            r.joints[static_cast<std::size_t>(j)] = JointSource(std::string(joint_name(j)));
+        }
+        return r;
+    }();
+    return m;
+}
+
 const RetargetMap* detect_map(const BvhClip& clip)
 {
-    for (const RetargetMap* m : {&daz_map(), &max_map(), &mb_map()}) {
+    for (const RetargetMap* m : {&inhabit_map(), &daz_map(), &max_map(), &mb_map()}) {
         const bool all = std::all_of(m->joints.begin(), m->joints.end(), [&](const JointSource& s) {
             return clip.find(s.a) >= 0 && (s.b.empty() || clip.find(s.b) >= 0);
         });

@@ -1,17 +1,22 @@
 // inhabit-demo: the main job. Runs the pipeline as far as it exists today on the bundled demo
 // scene and prints what it did: scene → loose and tight navmeshes → a collision-free path across
 // the room → a walkability map along it → the signed distance fields of the objects a person can
-// sit or lie on, built once and then loaded from the on-disk cache.
+// sit or lie on, built once and then loaded from the on-disk cache → the default body posed at the
+// start of the path, checked against those SDFs and written with its markers to a .glb.
 #include <inhabit/geometry/navmesh.hpp>
 #include <inhabit/geometry/path.hpp>
 #include <inhabit/geometry/scene_io.hpp>
 #include <inhabit/geometry/sdf_cache.hpp>
 #include <inhabit/geometry/walkability.hpp>
+#include <inhabit/motion/body.hpp>
+#include <inhabit/motion/bvh.hpp>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
@@ -64,8 +69,14 @@ std::filesystem::path default_cache_dir()
     return fs::temp_directory_path() / "inhabit-cache";
 }
 
-void build_sdfs(const ig::Scene& scene, const std::filesystem::path& cache_dir, int resolution)
+struct ObjectSdf {
+    std::string id;
+    ig::SdfGrid grid;
+};
+
+std::vector<ObjectSdf> build_sdfs(const ig::Scene& scene, const std::filesystem::path& cache_dir, int resolution)
 {
+    std::vector<ObjectSdf> out;
     ig::SdfCache cache(cache_dir / "sdf");
     ig::SdfOptions options;
     options.resolution = resolution;
@@ -95,12 +106,73 @@ void build_sdfs(const ig::Scene& scene, const std::filesystem::path& cache_dir, 
         if (!r.reason.empty()) {
             fmt::print("    note: {}\n", r.reason);
         }
+        out.push_back({o.id, r.grid});
     }
     fmt::print("  all SDFs ready in {:.1f} ms\n", 1000.0 * total);
+    return out;
+}
+
+/// The default body standing at `at`, facing `facing`, arms relaxed; checked against the object
+/// SDFs and written (scene + body mesh + markers as small spheres) to `file`, its pose to a .bvh.
+void pose_body(const ig::Scene& scene, const std::vector<ObjectSdf>& sdfs, const Eigen::Vector2d& at,
+               const Eigen::Vector2d& facing, const std::filesystem::path& file)
+{
+    namespace im = inhabit::motion;
+    const im::BodyModel body;
+    im::Pose pose = im::Pose::rest(body.skeleton(), at.x(), at.y());
+    const double yaw = std::atan2(facing.y(), facing.x()) - 0.5 * std::numbers::pi; // rest faces +y
+    pose.local[0] = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
+    pose.local[im::index(im::Joint::left_shoulder)] = Eigen::AngleAxisd(-1.25, Eigen::Vector3d::UnitY());
+    pose.local[im::index(im::Joint::right_shoulder)] = Eigen::AngleAxisd(1.25, Eigen::Vector3d::UnitY());
+    const im::JointTransforms joints = body.joints(pose);
+    const ig::TriangleMesh mesh = body.posed_mesh(joints);
+    const im::Markers markers = body.markers(joints);
+
+    ig::Scene out = scene;
+    out.name = scene.name + " + body";
+    ig::SceneObject b;
+    b.id = "body";
+    b.mesh = mesh;
+    b.source = "inhabit body model";
+    out.objects.push_back(b);
+    ig::SceneObject m;
+    m.id = "markers";
+    m.source = "SSM2 markers";
+    for (int k = 0; k < im::kNumMarkers; ++k) {
+        m.mesh.append(ig::make_sphere(markers.col(k), 0.012, 4, 8));
+    }
+    out.objects.push_back(m);
+    ig::export_scene(out, file);
+    const std::filesystem::path bvh = std::filesystem::path(file).replace_extension(".bvh");
+    im::Motion still;
+    still.fps = 40;
+    still.frames.assign(40, pose);
+    im::write_bvh(bvh, im::motion_to_bvh(body.skeleton(), still));
+
+    Eigen::Matrix3Xf vertices = body.vertices(joints).cast<float>();
+    fmt::print("Body: {:.2f} m, {} vertices, {} triangles, {} markers, standing at ({:.2f}, {:.2f}); lowest skin "
+               "point z = {:.3f} m\n",
+               body.skeleton().shape.height, mesh.vertices.size(), mesh.faces.size(), im::kNumMarkers, at.x(), at.y(),
+               vertices.row(2).minCoeff());
+    for (const auto& o : sdfs) {
+        bool near = false;
+        for (Eigen::Index c = 0; c < vertices.cols() && !near; ++c) {
+            near = o.grid.covers(vertices.col(c));
+        }
+        if (!near) {
+            fmt::print("  {:14} beyond its SDF grid (more than the 0.5 m margin away)\n", o.id);
+            continue;
+        }
+        Eigen::VectorXf d(vertices.cols());
+        o.grid.sample(vertices, d);
+        const ig::Penetration p = o.grid.penetration(vertices);
+        fmt::print("  {:14} nearest skin point {:.2f} m away, {} vertices inside\n", o.id, d.minCoeff(), p.penetrating);
+    }
+    fmt::print("  wrote {} (scene, body, markers) and {} (the pose)\n", file.string(), bvh.string());
 }
 
 int run(const std::filesystem::path& scene_file, double loose_radius, double tight_radius,
-        const std::filesystem::path& cache_dir, int sdf_resolution)
+        const std::filesystem::path& cache_dir, int sdf_resolution, const std::filesystem::path& body_file)
 {
     const ig::Scene scene = ig::load_manifest(scene_file, scene_file.parent_path());
     fmt::print("Scene '{}' from {}: {} objects, {} triangles\n", scene.name, scene_file.string(),
@@ -163,7 +235,8 @@ int run(const std::filesystem::path& scene_file, double loose_radius, double tig
         fmt::print("{}\n", row);
     }
 
-    build_sdfs(scene, cache_dir, sdf_resolution);
+    const std::vector<ObjectSdf> sdfs = build_sdfs(scene, cache_dir, sdf_resolution);
+    pose_body(scene, sdfs, path.waypoints.front(), fwd, body_file);
     return off_mesh == 0 ? 0 : 1;
 }
 
@@ -186,9 +259,12 @@ int main(int argc, char** argv)
     app.add_option("--sdf-resolution", sdf_resolution, "SDF samples along an object's longest axis")
         ->check(CLI::Range(8, 512))
         ->capture_default_str();
+    std::string body_file = "inhabit-demo-body.glb";
+    app.add_option("--body-out", body_file, "where to write the posed body with the scene (.glb, .gltf, .ply, .obj)")
+        ->capture_default_str();
     CLI11_PARSE(app, argc, argv);
     try {
-        return run(scene, loose, tight, cache, sdf_resolution);
+        return run(scene, loose, tight, cache, sdf_resolution, body_file);
     } catch (const std::exception& e) {
         fmt::print(stderr, "inhabit-demo: {}\n", e.what());
         return 1;

@@ -80,6 +80,8 @@ public:
                 Eigen::Ref<Eigen::Matrix3Xf> gradients) const;
     /// One point, for callers that have just one.
     float value(const Eigen::Vector3f& p) const;
+    /// True if p lies within the grid's box (where values are not clamped).
+    bool covers(const Eigen::Vector3f& p) const;
 
     /// Throws GeometryError on a NaN point: a metric must not silently skip vertices.
     Penetration penetration(const Eigen::Ref<const Eigen::Matrix3Xf>& points) const;

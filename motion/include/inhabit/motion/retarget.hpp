@@ -38,6 +38,9 @@ const RetargetMap& daz_map();
 const RetargetMap& max_map();
 /// CMU-native 31-joint hierarchy of the MotionBuilder-friendly release (cmu_mb: 'LeftUpLeg' > 'LeftLeg').
 const RetargetMap& mb_map();
+/// The canonical body's own hierarchy, as motion_to_bvh writes it (y-up, cm): clips exported by
+/// Inhabit, perhaps edited elsewhere, come back in.
+const RetargetMap& inhabit_map();
 /// The table whose joint names the clip has, or nullptr.
 const RetargetMap* detect_map(const BvhClip& clip);
 
