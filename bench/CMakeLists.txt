@@ -17,3 +17,8 @@ add_executable(inhabit-bench-sdf sdf_bench.cpp)
 target_link_libraries(inhabit-bench-sdf PRIVATE inhabit_geometry CLI11::CLI11 fmt::fmt)
 target_compile_definitions(inhabit-bench-sdf PRIVATE INHABIT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 inhabit_target_defaults(inhabit-bench-sdf)
+
+add_executable(inhabit-bench-primitives primitives_bench.cpp)
+target_link_libraries(inhabit-bench-primitives PRIVATE inhabit_motion CLI11::CLI11 fmt::fmt)
+target_compile_definitions(inhabit-bench-primitives PRIVATE INHABIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+inhabit_target_defaults(inhabit-bench-primitives)

@@ -7,10 +7,16 @@ inhabit_library(inhabit_motion
     src/bvh.cpp
     src/retarget.cpp
     src/dataset.cpp
+    src/primitive_net.cpp
+    src/primitives.cpp
   DEPS inhabit_geometry Eigen3::Eigen
-  PRIVATE_DEPS fmt::fmt nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS fmt::fmt nlohmann_json::nlohmann_json ${TORCH_LIBRARIES})
 
 add_executable(inhabit-dataset tools/dataset_main.cpp)
 target_link_libraries(inhabit-dataset PRIVATE inhabit_motion CLI11::CLI11 fmt::fmt)
 target_compile_definitions(inhabit-dataset PRIVATE INHABIT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 inhabit_target_defaults(inhabit-dataset)
+
+add_executable(inhabit-primitives tools/primitives_main.cpp)
+target_link_libraries(inhabit-primitives PRIVATE inhabit_motion CLI11::CLI11 fmt::fmt)
+inhabit_target_defaults(inhabit-primitives)

@@ -189,9 +189,12 @@ std::uint32_t parse_labels(std::string_view list)
 
 double MocapDataset::seconds(std::uint32_t label, bool validation) const
 {
+    // Motion covered, not windows counted: overlapping windows and augmented copies do not add time.
     double s = 0.0;
     for (const auto& w : primitives.windows) {
-        if ((w.labels & label) && w.validation == validation) {
+        const ClipInfo& c = clips[static_cast<std::size_t>(w.clip)];
+        if ((w.labels & label) && w.validation == validation && c.variant.empty() &&
+            w.start % primitives.length == 0) {
             s += primitives.length / fps;
         }
     }
@@ -256,6 +259,12 @@ MocapDataset build_dataset(const fs::path& folder, const DatasetOptions& options
     if (!(options.fps > 0.0)) {
         throw MotionError(fmt::format("dataset: frame rate {} must be positive", options.fps));
     }
+    if (options.speeds.empty() || std::any_of(options.speeds.begin(), options.speeds.end(), [](double v) { return !(v > 0.1 && v < 10.0); })) {
+        throw MotionError("dataset: speed factors must be given and lie in (0.1, 10)");
+    }
+    if (options.primitive_stride < 1) {
+        throw MotionError(fmt::format("dataset: window stride {} must be at least 1", options.primitive_stride));
+    }
     MocapDataset data;
     data.fps = options.fps;
     data.body = options.body;
@@ -271,37 +280,65 @@ MocapDataset build_dataset(const fs::path& folder, const DatasetOptions& options
                                               row.name, clip.joints.front().name, clip.joints.size()));
             }
             const RetargetResult r = retarget(clip, *map, body, options.retarget, row.name);
-            const Motion m = resample(r.motion, options.fps);
+            // Variants: the clip itself, then each augmentation (other speeds, the mirror image).
+            struct Variant {
+                std::string name;
+                Motion motion;
+            };
+            std::vector<Variant> variants;
+            for (const double speed : options.speeds) {
+                Motion src = r.motion;
+                src.fps *= speed; // played faster: the same frames in less time
+                Variant v{speed == 1.0 ? std::string() : fmt::format("speed {:.2f}", speed), resample(src, options.fps)};
+                if (options.mirror) {
+                    variants.push_back({v.name.empty() ? std::string("mirrored") : v.name + ", mirrored", mirror(v.motion)});
+                }
+                variants.push_back(std::move(v));
+            }
+            std::stable_sort(variants.begin(), variants.end(), [](const Variant& a, const Variant& b) {
+                return a.name.empty() && !b.name.empty();
+            });
+            const Motion& m = variants.front().motion;
             if (m.frames.size() < static_cast<std::size_t>(data.primitives.length)) {
                 throw MotionError(fmt::format("{}: {} frames at {} fps is shorter than one primitive", row.name,
                                               m.frames.size(), options.fps));
             }
-            ClipInfo info;
-            info.file = row.name;
-            info.subject = row.subject;
-            info.category = row.category;
-            info.tags = row.tags;
-            info.mapping = map->name;
-            info.frames = static_cast<int>(m.frames.size());
-            info.validation = validation.count(row.subject) > 0;
-            info.foot_contact = foot_contact_score(body.skeleton(), m);
-            info.mean_floor_shift = r.mean_floor_shift;
-            const int clip_id = static_cast<int>(data.clips.size());
-            data.clips.push_back(info);
+            const std::size_t first_clip = data.clips.size();
+            for (const Variant& v : variants) {
+                const Motion& vm = v.motion;
+                if (vm.frames.size() < static_cast<std::size_t>(data.primitives.length)) {
+                    continue;
+                }
+                ClipInfo info;
+                info.file = row.name;
+                info.variant = v.name;
+                info.subject = row.subject;
+                info.category = row.category;
+                info.tags = row.tags;
+                info.mapping = map->name;
+                info.frames = static_cast<int>(vm.frames.size());
+                info.validation = validation.count(row.subject) > 0;
+                info.foot_contact = foot_contact_score(body.skeleton(), vm);
+                info.mean_floor_shift = r.mean_floor_shift;
+                const int clip_id = static_cast<int>(data.clips.size());
+                data.clips.push_back(info);
 
-            std::vector<JointTransforms> joints(m.frames.size());
-            std::vector<Markers> markers(m.frames.size());
-            for (std::size_t f = 0; f < m.frames.size(); ++f) {
-                joints[f] = body.joints(m.frames[f]);
-                markers[f] = body.markers(joints[f]);
-            }
-            for (WindowSet* set : {&data.primitives, &data.sequences}) {
-                for (int s = 0; s + set->length <= info.frames; s += set->length) {
-                    const std::vector<JointTransforms> span(joints.begin() + s, joints.begin() + s + set->length);
-                    const std::uint32_t labels = window_labels(body.skeleton(), span, options.fps, row.tags, row.category);
-                    append_window(*set, m.frames, joints, markers, clip_id, s, labels, info.validation);
+                std::vector<JointTransforms> joints(vm.frames.size());
+                std::vector<Markers> markers(vm.frames.size());
+                for (std::size_t f = 0; f < vm.frames.size(); ++f) {
+                    joints[f] = body.joints(vm.frames[f]);
+                    markers[f] = body.markers(joints[f]);
+                }
+                for (WindowSet* set : {&data.primitives, &data.sequences}) {
+                    const int stride = set == &data.primitives ? options.primitive_stride : set->length;
+                    for (int s = 0; s + set->length <= info.frames; s += stride) {
+                        const std::vector<JointTransforms> span(joints.begin() + s, joints.begin() + s + set->length);
+                        const std::uint32_t labels = window_labels(body.skeleton(), span, options.fps, row.tags, row.category);
+                        append_window(*set, vm.frames, joints, markers, clip_id, s, labels, info.validation);
+                    }
                 }
             }
+            const ClipInfo& info = data.clips[first_clip];
             if (log) {
                 log(fmt::format("{:24} subject {:3} {:10} {:15} {:5.1f} s  contact {:.3f}{}", row.name, row.subject,
                                 label_name(std::countr_zero(row.category)), map->name, m.duration(), info.foot_contact,
@@ -327,7 +364,7 @@ void write_dataset(const fs::path& file, const MocapDataset& data)
     meta["body"] = {{"height", data.body.height}, {"build", data.body.build}};
     meta["rejected"] = data.rejected;
     for (const ClipInfo& c : data.clips) {
-        meta["clips"].push_back({{"file", c.file}, {"subject", c.subject}, {"category", c.category}, {"tags", c.tags},
+        meta["clips"].push_back({{"file", c.file}, {"variant", c.variant}, {"subject", c.subject}, {"category", c.category}, {"tags", c.tags},
                                  {"mapping", c.mapping}, {"frames", c.frames}, {"validation", c.validation},
                                  {"foot_contact", c.foot_contact}, {"mean_floor_shift", c.mean_floor_shift}});
     }
@@ -439,6 +476,7 @@ MocapDataset read_dataset(const fs::path& file)
         for (const auto& c : meta.at("clips")) {
             ClipInfo i;
             i.file = c.at("file").get<std::string>();
+            i.variant = c.at("variant").get<std::string>();
             i.subject = c.at("subject").get<int>();
             i.category = c.at("category").get<std::uint32_t>();
             i.tags = c.at("tags").get<std::uint32_t>();

@@ -112,6 +112,29 @@ JointTransforms forward_kinematics(const Skeleton& s, const Pose& pose)
     return t;
 }
 
+Pose mirror(const Pose& p)
+{
+    Pose out;
+    out.root = Eigen::Vector3d(-p.root.x(), p.root.y(), p.root.z());
+    for (int j = 0; j < kNumJoints; ++j) {
+        // M·R·M with M = diag(−1, 1, 1): the quaternion (w, x, y, z) becomes (w, x, −y, −z).
+        const Eigen::Quaterniond& q = p.local[static_cast<std::size_t>(mirror_joint(j))];
+        out.local[static_cast<std::size_t>(j)] = Eigen::Quaterniond(q.w(), q.x(), -q.y(), -q.z());
+    }
+    return out;
+}
+
+Motion mirror(const Motion& m)
+{
+    Motion out;
+    out.fps = m.fps;
+    out.frames.reserve(m.frames.size());
+    for (const Pose& p : m.frames) {
+        out.frames.push_back(mirror(p));
+    }
+    return out;
+}
+
 Motion resample(const Motion& m, double fps)
 {
     if (!(fps > 0.0) || !(m.fps > 0.0)) {

@@ -21,10 +21,18 @@ int main(int argc, char** argv)
     im::DatasetOptions options;
     app.add_option("--mocap", folder, "folder with BVH files and INDEX.tsv files (searched recursively)")->capture_default_str();
     app.add_option("-o,--out", out, "dataset file to write")->capture_default_str();
-    app.add_option("--validation-subjects", options.validation_subjects, "subjects held out for validation")
+    app.add_option("--validation-subjects", options.validation_subjects, "subjects held out for validation, comma-separated")
+        ->delimiter(',')
         ->capture_default_str();
     app.add_option("--height", options.body.height, "canonical body height [m]")->check(CLI::Range(1.4, 2.1))->capture_default_str();
     app.add_option("--build", options.body.build, "canonical body build, -1 slim .. 1 heavy")->check(CLI::Range(-1.0, 1.0))->capture_default_str();
+    app.add_option("--stride", options.primitive_stride, "frames between primitive windows (10: no overlap)")
+        ->check(CLI::Range(1, 10))
+        ->capture_default_str();
+    app.add_flag("--mirror", options.mirror, "add each clip's left-right mirror image");
+    app.add_option("--speeds", options.speeds, "playback speed factors, comma-separated (1 is the clip itself)")
+        ->delimiter(',')
+        ->capture_default_str();
     CLI11_PARSE(app, argc, argv);
     try {
         fmt::print("Reading {}\n", folder);

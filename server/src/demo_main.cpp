@@ -10,10 +10,13 @@
 #include <inhabit/geometry/walkability.hpp>
 #include <inhabit/motion/body.hpp>
 #include <inhabit/motion/bvh.hpp>
+#include <inhabit/motion/primitives.hpp>
+#include <inhabit/motion/retarget.hpp>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -51,6 +54,53 @@ std::filesystem::path default_scene(const char* argv0)
         }
     }
     return dirs.back() / rel;
+}
+
+/// A trained model: $INHABIT_MODELS_DIR, then <exe>/../models (installed layout), then the source tree.
+std::filesystem::path find_model(const char* argv0, const std::string& name)
+{
+    namespace fs = std::filesystem;
+    std::vector<fs::path> dirs;
+    if (const char* env = std::getenv("INHABIT_MODELS_DIR"); env && *env) {
+        dirs.emplace_back(env);
+    }
+    std::error_code ec;
+    dirs.push_back(fs::weakly_canonical(fs::path(argv0), ec).parent_path().parent_path() / "models");
+    dirs.emplace_back(INHABIT_SOURCE_MODELS_DIR);
+    for (const auto& d : dirs) {
+        if (fs::exists(d / name)) {
+            return d / name;
+        }
+    }
+    return dirs.back() / name;
+}
+
+/// Random motion from the locomotion primitives, z ~ N(0, I), from the standing body: 8 s to BVH.
+void random_rollout(const std::filesystem::path& model_file, const inhabit::motion::Pose& start,
+                    const std::filesystem::path& bvh)
+{
+    namespace im = inhabit::motion;
+    if (!std::filesystem::exists(model_file)) {
+        fmt::print("Motion primitives: no trained model at {} (train one with inhabit-primitives, see models/README.md)\n",
+                   model_file.string());
+        return;
+    }
+    im::PrimitiveModel::set_threads(0);
+    const auto t0 = std::chrono::steady_clock::now();
+    const im::PrimitiveModel model = im::PrimitiveModel::load(model_file);
+    const im::Motion m = im::rollout(model, {start, start}, 40, 2026);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    double lo = INFINITY, hi = -INFINITY;
+    for (const auto& p : m.frames) {
+        lo = std::min(lo, p.root.z());
+        hi = std::max(hi, p.root.z());
+    }
+    const double travelled = (m.frames.back().root - m.frames.front().root).head<2>().norm();
+    im::write_bvh(bvh, im::motion_to_bvh(model.body().skeleton(), m));
+    fmt::print("Motion primitives ({}): 40 random primitives, {} frames ({:.1f} s) in {:.0f} ms; pelvis {:.2f}..{:.2f} m, "
+               "{:.2f} m from the start, foot contact {:.3f}; wrote {}\n",
+               model_file.filename().string(), m.frames.size(), m.duration(), ms, lo, hi, travelled,
+               im::foot_contact_score(model.body().skeleton(), m), bvh.string());
 }
 
 /// $INHABIT_CACHE_DIR, then $XDG_CACHE_HOME/inhabit, then ~/.cache/inhabit, then the temp folder.
@@ -114,8 +164,8 @@ std::vector<ObjectSdf> build_sdfs(const ig::Scene& scene, const std::filesystem:
 
 /// The default body standing at `at`, facing `facing`, arms relaxed; checked against the object
 /// SDFs and written (scene + body mesh + markers as small spheres) to `file`, its pose to a .bvh.
-void pose_body(const ig::Scene& scene, const std::vector<ObjectSdf>& sdfs, const Eigen::Vector2d& at,
-               const Eigen::Vector2d& facing, const std::filesystem::path& file)
+inhabit::motion::Pose pose_body(const ig::Scene& scene, const std::vector<ObjectSdf>& sdfs, const Eigen::Vector2d& at,
+                                const Eigen::Vector2d& facing, const std::filesystem::path& file)
 {
     namespace im = inhabit::motion;
     const im::BodyModel body;
@@ -169,10 +219,12 @@ void pose_body(const ig::Scene& scene, const std::vector<ObjectSdf>& sdfs, const
         fmt::print("  {:14} nearest skin point {:.2f} m away, {} vertices inside\n", o.id, d.minCoeff(), p.penetrating);
     }
     fmt::print("  wrote {} (scene, body, markers) and {} (the pose)\n", file.string(), bvh.string());
+    return pose;
 }
 
 int run(const std::filesystem::path& scene_file, double loose_radius, double tight_radius,
-        const std::filesystem::path& cache_dir, int sdf_resolution, const std::filesystem::path& body_file)
+        const std::filesystem::path& cache_dir, int sdf_resolution, const std::filesystem::path& body_file,
+        const std::filesystem::path& model_file)
 {
     const ig::Scene scene = ig::load_manifest(scene_file, scene_file.parent_path());
     fmt::print("Scene '{}' from {}: {} objects, {} triangles\n", scene.name, scene_file.string(),
@@ -236,7 +288,8 @@ int run(const std::filesystem::path& scene_file, double loose_radius, double tig
     }
 
     const std::vector<ObjectSdf> sdfs = build_sdfs(scene, cache_dir, sdf_resolution);
-    pose_body(scene, sdfs, path.waypoints.front(), fwd, body_file);
+    const inhabit::motion::Pose standing = pose_body(scene, sdfs, path.waypoints.front(), fwd, body_file);
+    random_rollout(model_file, standing, std::filesystem::path(body_file).replace_filename("inhabit-demo-rollout.bvh"));
     return off_mesh == 0 ? 0 : 1;
 }
 
@@ -262,9 +315,11 @@ int main(int argc, char** argv)
     std::string body_file = "inhabit-demo-body.glb";
     app.add_option("--body-out", body_file, "where to write the posed body with the scene (.glb, .gltf, .ply, .obj)")
         ->capture_default_str();
+    std::string model = find_model(argv[0], "primitives_locomotion.pt").string();
+    app.add_option("--model", model, "locomotion primitive weights")->capture_default_str();
     CLI11_PARSE(app, argc, argv);
     try {
-        return run(scene, loose, tight, cache, sdf_resolution, body_file);
+        return run(scene, loose, tight, cache, sdf_resolution, body_file, model);
     } catch (const std::exception& e) {
         fmt::print(stderr, "inhabit-demo: {}\n", e.what());
         return 1;

@@ -5,6 +5,8 @@
 #include <inhabit/motion/dataset.hpp>
 #include <inhabit/motion/error.hpp>
 
+#include "synthetic.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -20,27 +22,7 @@ using Eigen::Vector3d;
 
 namespace {
 
-// A walk of the canonical body: forward along a heading at 1.2 m/s, thighs and knees swinging.
-im::Motion synthetic_walk(const im::Skeleton& s, double seconds, double heading, double fps = 120)
-{
-    im::Motion m;
-    m.fps = fps;
-    const Eigen::Matrix3d yaw = Eigen::AngleAxisd(heading, Vector3d::UnitZ()).toRotationMatrix();
-    for (int f = 0; f < static_cast<int>(seconds * fps); ++f) {
-        const double t = f / fps;
-        im::Pose p;
-        p.root = yaw * Vector3d(0, 1.2 * t, 0) + Vector3d(1, 2, s.pelvis_height() - 0.02 + 0.02 * std::cos(4 * std::numbers::pi * t));
-        p.local[0] = Eigen::Quaterniond(yaw);
-        const double swing = 0.4 * std::sin(2 * std::numbers::pi * t);
-        p.local[im::index(im::Joint::left_hip)] = Eigen::AngleAxisd(swing, Vector3d::UnitX());
-        p.local[im::index(im::Joint::right_hip)] = Eigen::AngleAxisd(-swing, Vector3d::UnitX());
-        p.local[im::index(im::Joint::left_knee)] = Eigen::AngleAxisd(-0.3 * (1 + std::sin(2 * std::numbers::pi * t)), Vector3d::UnitX());
-        p.local[im::index(im::Joint::left_shoulder)] = Eigen::AngleAxisd(-1.2, Vector3d::UnitY());
-        p.local[im::index(im::Joint::right_shoulder)] = Eigen::AngleAxisd(1.2, Vector3d::UnitY());
-        m.frames.push_back(p);
-    }
-    return m;
-}
+using inhabit::motion::testing::synthetic_walk;
 
 class DatasetTest : public ::testing::Test {
 protected:

@@ -35,6 +35,7 @@ std::uint32_t parse_labels(std::string_view list);
 
 struct ClipInfo {
     std::string file;         // relative to the mocap folder
+    std::string variant;      // empty for the clip as captured; "mirrored", "speed 0.90", … for augmented copies
     int subject = 0;
     std::uint32_t category = 0; // the index's primary category (one bit)
     std::uint32_t tags = 0;     // all labels the index gives the clip
@@ -71,7 +72,8 @@ struct MocapDataset {
     WindowSet sequences{100, {}, {}, {}, {}}; // ten primitives each
     std::vector<std::string> rejected;        // "file: reason"
 
-    /// Seconds of primitive windows with the label (a window counts once per label it has).
+    /// Seconds of captured motion in primitive windows with the label (each window once per label it
+    /// has; overlapping windows and augmented copies not counted again).
     double seconds(std::uint32_t label, bool validation) const;
 };
 
@@ -79,6 +81,9 @@ struct DatasetOptions {
     BodyShape body;
     double fps = 40.0;
     std::vector<int> validation_subjects = {8, 13};
+    int primitive_stride = 10;           // frames between primitive windows (10: non-overlapping, as the reference)
+    bool mirror = false;                 // add each clip's left-right mirror image
+    std::vector<double> speeds = {1.0};  // playback speed factors; 1.0 is the clip itself
     RetargetOptions retarget;
 };
 

@@ -72,6 +72,10 @@ struct Motion {
     std::vector<Pose> frames;
     double duration() const { return frames.empty() ? 0.0 : static_cast<double>(frames.size() - 1) / fps; }
 };
+/// The left-right mirror image (reflection through the x = 0 plane of the pose's frame, left and
+/// right joints swapped); the skeleton is symmetric, so it is a valid pose of the same body.
+Pose mirror(const Pose& p);
+Motion mirror(const Motion& m);
 /// Resamples to another frame rate (linear root, slerped rotations).
 Motion resample(const Motion& m, double fps);
 
