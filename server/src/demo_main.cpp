@@ -36,43 +36,24 @@ void print_stats(const char* name, const ig::NavmeshBuildStats& s)
                s.ms_triangulation, s.ms_index);
 }
 
-/// The bundled demo scene: $INHABIT_DATA_DIR, then <exe>/../data (installed layout), then the source tree.
-std::filesystem::path default_scene(const char* argv0)
+/// A bundled file: $<env_var>, then <exe>/../<folder> (installed layout), then the source tree.
+std::filesystem::path find_bundled(const char* argv0, const char* env_var, const char* folder,
+                                   const std::filesystem::path& source_dir, const std::filesystem::path& rel)
 {
     namespace fs = std::filesystem;
-    const fs::path rel = "scenes/living_room.json";
     std::vector<fs::path> dirs;
-    if (const char* env = std::getenv("INHABIT_DATA_DIR")) {
+    if (const char* env = std::getenv(env_var); env && *env) {
         dirs.emplace_back(env);
     }
     std::error_code ec;
-    dirs.push_back(fs::weakly_canonical(fs::path(argv0), ec).parent_path().parent_path() / "data");
-    dirs.emplace_back(INHABIT_SOURCE_DATA_DIR);
+    dirs.push_back(fs::weakly_canonical(fs::path(argv0), ec).parent_path().parent_path() / folder);
+    dirs.push_back(source_dir);
     for (const auto& d : dirs) {
         if (fs::exists(d / rel)) {
             return d / rel;
         }
     }
     return dirs.back() / rel;
-}
-
-/// A trained model: $INHABIT_MODELS_DIR, then <exe>/../models (installed layout), then the source tree.
-std::filesystem::path find_model(const char* argv0, const std::string& name)
-{
-    namespace fs = std::filesystem;
-    std::vector<fs::path> dirs;
-    if (const char* env = std::getenv("INHABIT_MODELS_DIR"); env && *env) {
-        dirs.emplace_back(env);
-    }
-    std::error_code ec;
-    dirs.push_back(fs::weakly_canonical(fs::path(argv0), ec).parent_path().parent_path() / "models");
-    dirs.emplace_back(INHABIT_SOURCE_MODELS_DIR);
-    for (const auto& d : dirs) {
-        if (fs::exists(d / name)) {
-            return d / name;
-        }
-    }
-    return dirs.back() / name;
 }
 
 /// Random motion from the locomotion primitives, z ~ N(0, I), from the standing body: 8 s to BVH.
@@ -299,7 +280,8 @@ int main(int argc, char** argv)
 {
     CLI::App app{"Inhabit demo: runs the pipeline on the bundled demo scene and prints what it did"};
     double loose = 0.2, tight = 0.05;
-    std::string scene = default_scene(argv[0]).string();
+    std::string scene =
+        find_bundled(argv[0], "INHABIT_DATA_DIR", "data", INHABIT_SOURCE_DATA_DIR, "scenes/living_room.json").string();
     app.add_option("--scene", scene, "scene manifest (JSON); its folder is the scene root")
         ->capture_default_str();
     app.add_option("--loose-radius", loose, "agent radius of the path-finding navmesh [m]")
@@ -315,7 +297,8 @@ int main(int argc, char** argv)
     std::string body_file = "inhabit-demo-body.glb";
     app.add_option("--body-out", body_file, "where to write the posed body with the scene (.glb, .gltf, .ply, .obj)")
         ->capture_default_str();
-    std::string model = find_model(argv[0], "primitives_locomotion.pt").string();
+    std::string model =
+        find_bundled(argv[0], "INHABIT_MODELS_DIR", "models", INHABIT_SOURCE_MODELS_DIR, "primitives_locomotion.pt").string();
     app.add_option("--model", model, "locomotion primitive weights")->capture_default_str();
     CLI11_PARSE(app, argc, argv);
     try {
