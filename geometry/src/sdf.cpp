@@ -363,10 +363,8 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfOptions& options, std::stri
 
     // 2. Exact distances and winding-number signs in the band, in parallel.
     auto voxel_point = [&](std::size_t v) {
-        const int i = static_cast<int>(v % static_cast<std::size_t>(dims.x()));
-        const int j = static_cast<int>((v / static_cast<std::size_t>(dims.x())) % static_cast<std::size_t>(dims.y()));
-        const int k = static_cast<int>(v / (static_cast<std::size_t>(dims.x()) * static_cast<std::size_t>(dims.y())));
-        return spec.point(i, j, k);
+        const Eigen::Vector3i c = spec.voxel(v);
+        return spec.point(c.x(), c.y(), c.z());
     };
     // Anything in the grown triangle bounds is within √3 band widths of its triangle.
     const double bound = width * std::sqrt(3.0) * 1.001;
@@ -496,8 +494,7 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfOptions& options, std::stri
         for (std::size_t l = 0; l < lattice.size(); ++l) {
             if (disagrees[l]) {
                 const std::size_t v = lattice[l];
-                const Eigen::Vector3i c(static_cast<int>(v % nx) / stride, static_cast<int>((v / nx) % ny) / stride,
-                                        static_cast<int>(v / plane) / stride);
+                const Eigen::Vector3i c = spec.voxel(v) / stride;
                 for (int dz = -1; dz <= 0; ++dz)
                     for (int dy = -1; dy <= 0; ++dy)
                         for (int dx = -1; dx <= 0; ++dx) enqueue(c + Eigen::Vector3i(dx, dy, dz));
@@ -554,10 +551,8 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfOptions& options, std::stri
         }
     }
     for (const std::size_t v : on_surface) {
-        const int i = static_cast<int>(v % static_cast<std::size_t>(dims.x()));
-        const int j = static_cast<int>((v / static_cast<std::size_t>(dims.x())) % static_cast<std::size_t>(dims.y()));
-        const int k = static_cast<int>(v / plane);
-        const std::array<int, 3> c{i, j, k};
+        const Eigen::Vector3i ijk = spec.voxel(v);
+        const std::array<int, 3> c{ijk.x(), ijk.y(), ijk.z()};
         Eigen::Vector3f g;
         for (int a = 0; a < 3; ++a) {
             std::array<int, 3> lo = c, hi = c;

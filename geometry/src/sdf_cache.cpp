@@ -1,3 +1,4 @@
+#include <inhabit/geometry/atomic_file.hpp>
 #include <inhabit/geometry/error.hpp>
 #include <inhabit/geometry/hash.hpp>
 #include <inhabit/geometry/sdf_cache.hpp>
@@ -10,7 +11,6 @@
 #include <cstring>
 #include <fstream>
 #include <system_error>
-#include <unistd.h>
 
 namespace inhabit::geometry {
 
@@ -77,28 +77,14 @@ void write_sdf_file(const std::filesystem::path& file, const SdfGrid& grid, std:
     header.count = grid.values().size();
     const std::uint64_t sum = checksum(header, grid.values(), grid.gradients());
 
-    const std::filesystem::path tmp = file.string() + fmt::format(".tmp{}", ::getpid());
-    {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    write_atomically(file, "SDF file", [&](std::ostream& out) {
         out.write(reinterpret_cast<const char*>(&header), sizeof header);
         out.write(reinterpret_cast<const char*>(grid.values().data()),
                   static_cast<std::streamsize>(grid.values().size() * sizeof(float)));
         out.write(reinterpret_cast<const char*>(grid.gradients().data()),
                   static_cast<std::streamsize>(grid.gradients().size() * sizeof(Eigen::Vector3f)));
         out.write(reinterpret_cast<const char*>(&sum), sizeof sum);
-        out.close();
-        if (!out) {
-            std::error_code ignored;
-            std::filesystem::remove(tmp, ignored);
-            throw GeometryError(fmt::format("cannot write SDF file '{}'", tmp.string()));
-        }
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, file, ec);
-    if (ec) {
-        std::filesystem::remove(tmp, ec);
-        throw GeometryError(fmt::format("cannot move SDF file into place at '{}'", file.string()));
-    }
+    });
 }
 
 SdfGrid read_sdf_file(const std::filesystem::path& file, std::uint64_t expected_key)

@@ -1,3 +1,5 @@
+#include <inhabit/geometry/atomic_file.hpp>
+#include <inhabit/geometry/error.hpp>
 #include <inhabit/geometry/hash.hpp>
 #include <inhabit/motion/dataset.hpp>
 #include <inhabit/motion/error.hpp>
@@ -14,7 +16,6 @@
 #include <numbers>
 #include <set>
 #include <sstream>
-#include <unistd.h>
 
 namespace inhabit::motion {
 
@@ -403,22 +404,11 @@ void write_dataset(const fs::path& file, const MocapDataset& data)
     const std::uint64_t sum = h.digest();
     put(&sum, 8);
 
-    const fs::path tmp = file.string() + fmt::format(".tmp{}", ::getpid());
-    {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
-        out.close();
-        if (!out) {
-            std::error_code ec;
-            fs::remove(tmp, ec);
-            throw MotionError(fmt::format("cannot write dataset '{}'", file.string()));
-        }
-    }
-    std::error_code ec;
-    fs::rename(tmp, file, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        throw MotionError(fmt::format("cannot move dataset into place at '{}': {}", file.string(), ec.message()));
+    try {
+        geometry::write_atomically(file, "dataset",
+                                   [&](std::ostream& out) { out.write(buf.data(), static_cast<std::streamsize>(buf.size())); });
+    } catch (const geometry::GeometryError& e) {
+        throw MotionError(e.what());
     }
 }
 

@@ -178,19 +178,34 @@ void PrimitiveModel::decode(const RowMatrixf& seed_markers, int seed_frames, con
 // ---------------------------------------------------------------------------------------------
 // Training
 
+namespace {
+
+// Pose number `frame` of a stored float array of pose features (windows of a dataset set).
+Pose stored_pose(const std::vector<float>& poses, std::size_t frame)
+{
+    Eigen::VectorXd feat(kPoseFeatures);
+    for (int i = 0; i < kPoseFeatures; ++i) {
+        feat[i] = poses[frame * kPoseFeatures + static_cast<std::size_t>(i)];
+    }
+    return pose_from_features(feat);
+}
+
+// Which windows a task learns from: locomotion leaves out sitting, standing up and lying.
+bool in_task(PrimitiveTask task, std::uint32_t labels)
+{
+    return task != PrimitiveTask::locomotion || !(labels & (label::sit | label::stand_up | label::lie));
+}
+
+} // namespace
+
 std::vector<std::size_t> task_windows(const MocapDataset& data, PrimitiveTask task, bool validation)
 {
     std::vector<std::size_t> out;
-    constexpr std::uint32_t interaction = label::sit | label::stand_up | label::lie;
     for (std::size_t w = 0; w < data.primitives.windows.size(); ++w) {
         const auto& win = data.primitives.windows[w];
-        if (win.validation != validation) {
-            continue;
+        if (win.validation == validation && in_task(task, win.labels)) {
+            out.push_back(w);
         }
-        if (task == PrimitiveTask::locomotion && (win.labels & interaction)) {
-            continue;
-        }
-        out.push_back(w);
     }
     return out;
 }
@@ -336,8 +351,7 @@ WindowTensors gather_sequences(const MocapDataset& data, PrimitiveTask task, boo
     std::vector<std::size_t> ids;
     for (std::size_t w = 0; w < data.sequences.windows.size(); ++w) {
         const auto& win = data.sequences.windows[w];
-        if (win.validation == validation &&
-            !(task == PrimitiveTask::locomotion && (win.labels & (label::sit | label::stand_up | label::lie)))) {
+        if (win.validation == validation && in_task(task, win.labels)) {
             ids.push_back(w);
         }
     }
@@ -401,7 +415,6 @@ TrainReport train_primitives(PrimitiveModel& model, const MocapDataset& data, co
     const auto n = train.markers.size(0);
     const std::int64_t steps_all = (n + batch - 1) / batch;
     const std::int64_t steps = o.max_steps_per_epoch > 0 ? std::min<std::int64_t>(steps_all, o.max_steps_per_epoch) : steps_all;
-    std::size_t samples_done = 0;
     for (int epoch = first; epoch <= o.epochs; ++epoch) {
         const double factor = 1.0 - std::max(0, epoch - 1 - o.lr_constant_epochs) /
                                         static_cast<double>(o.epochs - o.lr_constant_epochs + 1);
@@ -451,7 +464,6 @@ TrainReport train_primitives(PrimitiveModel& model, const MocapDataset& data, co
             r.val_rec = sum;
         }
         const double dt = std::chrono::duration<double>(Clock::now() - e0).count();
-        samples_done += seen * static_cast<std::size_t>(o.rollout ? o.rollout_primitives : 1);
         seen *= static_cast<std::size_t>(o.rollout ? o.rollout_primitives : 1);
         r.samples_per_second = static_cast<double>(seen) / std::max(dt, 1e-9);
         const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
@@ -529,15 +541,9 @@ std::vector<Pose> to_world(const BodyFrame& f, const Eigen::Ref<const Eigen::Row
 std::vector<Pose> world_seed(const MocapDataset& data, std::size_t window)
 {
     const auto& win = data.primitives.windows[window];
-    std::vector<Pose> seed;
-    for (int f = 0; f < 2; ++f) {
-        Eigen::VectorXd feat(kPoseFeatures);
-        for (int i = 0; i < kPoseFeatures; ++i) {
-            feat[i] = data.primitives.poses[window * kPrimitiveFrames * kPoseFeatures + static_cast<std::size_t>(f * kPoseFeatures + i)];
-        }
-        seed.push_back(win.frame.to_world(pose_from_features(feat)));
-    }
-    return seed;
+    const std::size_t first = window * kPrimitiveFrames;
+    return {win.frame.to_world(stored_pose(data.primitives.poses, first)),
+            win.frame.to_world(stored_pose(data.primitives.poses, first + 1))};
 }
 
 double mean_marker_distance(const Eigen::Ref<const Eigen::RowVectorXf>& a, const Eigen::Ref<const Eigen::RowVectorXf>& b)
@@ -626,18 +632,10 @@ EvalReport evaluate_primitives(const PrimitiveModel& model, const MocapDataset& 
         int count = 0;
         for (std::size_t w = 0; w < data.sequences.windows.size(); ++w) {
             const auto& win = data.sequences.windows[w];
-            if (!win.validation || (model.task() == PrimitiveTask::locomotion &&
-                                    (win.labels & (label::sit | label::stand_up | label::lie)))) {
+            if (!win.validation || !in_task(model.task(), win.labels)) {
                 continue;
             }
-            auto true_pose = [&](std::size_t f) {
-                Eigen::VectorXd feat(kPoseFeatures);
-                for (int i = 0; i < kPoseFeatures; ++i) {
-                    feat[i] = data.sequences.poses[(w * L + f) * kPoseFeatures + static_cast<std::size_t>(i)];
-                }
-                return pose_from_features(feat);
-            };
-            std::vector<Pose> current = {true_pose(0), true_pose(1)};
+            std::vector<Pose> current = {stored_pose(data.sequences.poses, w * L), stored_pose(data.sequences.poses, w * L + 1)};
             for (int p = 0; p < 8; ++p) {
                 const std::size_t t0 = static_cast<std::size_t>(p) * 8;
                 if (t0 + kPrimitiveFrames > L) {

@@ -283,15 +283,19 @@ RetargetResult retarget(const BvhClip& clip, const RetargetMap& map, const BodyM
     }
     const auto half = static_cast<std::ptrdiff_t>(std::max(1.0, 0.5 * options.floor_window * clip.fps()));
     std::vector<double> floor_min(n), shift(n);
-    for (std::size_t f = 0; f < n; ++f) {
+    // Frames [lo, hi] of the window centred on f, cut at the clip's ends.
+    const auto window = [&](std::size_t f) {
         const auto lo = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, static_cast<std::ptrdiff_t>(f) - half));
         const auto hi = static_cast<std::size_t>(std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(n) - 1, static_cast<std::ptrdiff_t>(f) + half));
+        return std::pair{lo, hi};
+    };
+    for (std::size_t f = 0; f < n; ++f) {
+        const auto [lo, hi] = window(f);
         floor_min[f] = *std::min_element(low.begin() + static_cast<std::ptrdiff_t>(lo), low.begin() + static_cast<std::ptrdiff_t>(hi) + 1);
     }
     double total = 0.0;
     for (std::size_t f = 0; f < n; ++f) {
-        const auto lo = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, static_cast<std::ptrdiff_t>(f) - half));
-        const auto hi = static_cast<std::size_t>(std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(n) - 1, static_cast<std::ptrdiff_t>(f) + half));
+        const auto [lo, hi] = window(f);
         double sum = 0.0;
         for (std::size_t k = lo; k <= hi; ++k) {
             sum += floor_min[k];

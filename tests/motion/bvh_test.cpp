@@ -287,11 +287,9 @@ TEST(SharedMocap, RealClipsRetargetWithFeetOnTheFloor)
         for (const auto& p : m.frames) {
             const im::JointTransforms j = body.joints(p);
             lowest = std::min(lowest, body.vertices(j).row(2).minCoeff());
-            const Vector3d toe = j.position[im::index(im::Joint::left_foot)] - j.position[im::index(im::Joint::left_ankle)];
             const im::BodyFrame f = im::BodyFrame::from_joints(j);
             facing += f.to_local(j.position[im::index(im::Joint::left_foot)]).y() >
                       f.to_local(j.position[im::index(im::Joint::left_ankle)]).y();
-            (void)toe;
         }
         EXPECT_GE(lowest, -1e-4) << file;
         if (std::string(file) != "cmu_mb/77_17.bvh") { // lying down, the toes point up

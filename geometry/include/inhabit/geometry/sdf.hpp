@@ -49,6 +49,12 @@ struct SdfGridSpec {
                static_cast<std::size_t>(dims.x()) *
                    (static_cast<std::size_t>(j) + static_cast<std::size_t>(dims.y()) * static_cast<std::size_t>(k));
     }
+    /// The (i, j, k) of a linear index: the inverse of index().
+    Eigen::Vector3i voxel(std::size_t v) const
+    {
+        const auto nx = static_cast<std::size_t>(dims.x()), ny = static_cast<std::size_t>(dims.y());
+        return {static_cast<int>(v % nx), static_cast<int>(v / nx % ny), static_cast<int>(v / (nx * ny))};
+    }
     Eigen::Vector3d point(int i, int j, int k) const { return origin + spacing * Eigen::Vector3d(i, j, k); }
     Eigen::Vector3d max_corner() const { return origin + spacing * (dims - Eigen::Vector3i::Ones()).cast<double>(); }
 };
