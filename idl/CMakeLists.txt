@@ -3,6 +3,7 @@
 
 set(INHABIT_IDL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/Heartbeat.idl
+  ${CMAKE_CURRENT_SOURCE_DIR}/Service.idl
 )
 
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/generated/inhabit/idl)
@@ -15,8 +16,8 @@ foreach(idl ${INHABIT_IDL_FILES})
   add_custom_command(
     OUTPUT ${outs}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
-    COMMAND ${FASTDDSGEN} -replace -d ${gen_dir} ${idl}
-    DEPENDS ${idl}
+    COMMAND ${FASTDDSGEN} -replace -I ${CMAKE_CURRENT_SOURCE_DIR} -d ${gen_dir} ${idl}
+    DEPENDS ${INHABIT_IDL_FILES}
     COMMENT "fastddsgen ${stem}.idl"
     VERBATIM)
   list(APPEND gen_sources ${gen_dir}/${stem}.cxx ${gen_dir}/${stem}PubSubTypes.cxx)
@@ -24,7 +25,7 @@ endforeach()
 
 add_library(inhabit_idl ${gen_sources})
 add_library(inhabit::inhabit_idl ALIAS inhabit_idl)
-# Clients include <inhabit/idl/Heartbeat.h>; the generated files include each other by bare name.
+# Clients include <inhabit/idl/Heartbeat.h>, <inhabit/idl/Service.h>; the generated files include each other by bare name.
 target_include_directories(inhabit_idl SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(inhabit_idl PUBLIC fastrtps fastcdr)
 set_target_properties(inhabit_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
