@@ -22,3 +22,8 @@ add_executable(inhabit-bench-primitives primitives_bench.cpp)
 target_link_libraries(inhabit-bench-primitives PRIVATE inhabit_motion CLI11::CLI11 fmt::fmt)
 target_compile_definitions(inhabit-bench-primitives PRIVATE INHABIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 inhabit_target_defaults(inhabit-bench-primitives)
+
+add_executable(inhabit-bench-locomotion locomotion_bench.cpp)
+target_link_libraries(inhabit-bench-locomotion PRIVATE inhabit_motion CLI11::CLI11 fmt::fmt)
+target_compile_definitions(inhabit-bench-locomotion PRIVATE INHABIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+inhabit_target_defaults(inhabit-bench-locomotion)

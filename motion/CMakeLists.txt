@@ -9,6 +9,12 @@ inhabit_library(inhabit_motion
     src/dataset.cpp
     src/primitive_net.cpp
     src/primitives.cpp
+    src/foot_lock.cpp
+    src/topdown.cpp
+    src/policy.cpp
+    src/locomotion.cpp
+    src/locomotion_train.cpp
+    src/locomotion_eval.cpp
   DEPS inhabit_geometry Eigen3::Eigen
   PRIVATE_DEPS fmt::fmt nlohmann_json::nlohmann_json ${TORCH_LIBRARIES})
 
@@ -20,3 +26,11 @@ inhabit_target_defaults(inhabit-dataset)
 add_executable(inhabit-primitives tools/primitives_main.cpp)
 target_link_libraries(inhabit-primitives PRIVATE inhabit_motion CLI11::CLI11 fmt::fmt)
 inhabit_target_defaults(inhabit-primitives)
+
+add_executable(inhabit-train tools/train_main.cpp)
+target_link_libraries(inhabit-train PRIVATE inhabit_motion CLI11::CLI11 fmt::fmt)
+inhabit_target_defaults(inhabit-train)
+
+add_executable(inhabit-eval tools/eval_main.cpp)
+target_link_libraries(inhabit-eval PRIVATE inhabit_motion CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+inhabit_target_defaults(inhabit-eval)

@@ -9,8 +9,8 @@
 
 #include <algorithm>
 #include <bit>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <numbers>
@@ -21,9 +21,21 @@ namespace inhabit::motion {
 
 namespace fs = std::filesystem;
 
+Pose WindowSet::local_pose(std::size_t window, int frame) const
+{
+    Eigen::VectorXd feat(kPoseFeatures);
+    const std::size_t first =
+        (window * static_cast<std::size_t>(length) + static_cast<std::size_t>(frame)) * kPoseFeatures;
+    for (int i = 0; i < kPoseFeatures; ++i) {
+        feat[i] = poses[first + static_cast<std::size_t>(i)];
+    }
+    return pose_from_features(feat);
+}
+
 namespace {
 
-constexpr std::array<std::string_view, kNumLabels> label_names = {"walk", "turn", "start_stop", "sit", "stand_up", "lie"};
+constexpr std::array<std::string_view, kNumLabels> label_names = {"walk", "turn",     "start_stop",
+                                                                  "sit",  "stand_up", "lie"};
 constexpr std::array<char, 8> magic{'I', 'N', 'H', 'B', 'M', 'O', 'C', 'P'};
 
 std::vector<std::string> split(std::string_view line, char sep)
@@ -32,7 +44,8 @@ std::vector<std::string> split(std::string_view line, char sep)
     std::size_t start = 0;
     for (;;) {
         const std::size_t end = line.find(sep, start);
-        out.emplace_back(line.substr(start, end == std::string_view::npos ? std::string_view::npos : end - start));
+        out.emplace_back(
+            line.substr(start, end == std::string_view::npos ? std::string_view::npos : end - start));
         if (end == std::string_view::npos) {
             return out;
         }
@@ -84,7 +97,8 @@ std::vector<IndexRow> read_indices(const fs::path& folder, std::vector<std::stri
             const auto it = std::find(header.begin(), header.end(), name);
             return it == header.end() ? -1 : static_cast<int>(it - header.begin());
         };
-        const int c_file = column("file"), c_subject = column("subject"), c_cat = column("category"), c_tags = column("tags");
+        const int c_file = column("file"), c_subject = column("subject"), c_cat = column("category"),
+                  c_tags = column("tags");
         if (c_file < 0 || c_subject < 0 || c_cat < 0) {
             throw MotionError(fmt::format("'{}' lacks a file, subject or category column", index.string()));
         }
@@ -93,7 +107,10 @@ std::vector<IndexRow> read_indices(const fs::path& folder, std::vector<std::stri
                 continue;
             }
             const std::vector<std::string> cells = split(line, '\t');
-            const auto cell = [&](int c) { return c >= 0 && c < static_cast<int>(cells.size()) ? trim(cells[static_cast<std::size_t>(c)]) : std::string(); };
+            const auto cell = [&](int c) {
+                return c >= 0 && c < static_cast<int>(cells.size()) ? trim(cells[static_cast<std::size_t>(c)])
+                                                                    : std::string();
+            };
             IndexRow r;
             const std::string file = cell(c_file);
             // Paths are relative to the index, or (for rows naming a sibling folder) to its parent.
@@ -134,9 +151,9 @@ double heading(const JointTransforms& j)
     return std::atan2(x.y(), x.x());
 }
 
-void append_window(WindowSet& set, const std::vector<Pose>& poses,
-                   const std::vector<JointTransforms>& joints, const std::vector<Markers>& markers, int clip, int start,
-                   std::uint32_t labels, bool validation)
+void append_window(WindowSet& set, const std::vector<Pose>& poses, const std::vector<JointTransforms>& joints,
+                   const std::vector<Markers>& markers, int clip, int start, std::uint32_t labels,
+                   bool validation)
 {
     WindowSet::Window w;
     w.clip = clip;
@@ -148,11 +165,13 @@ void append_window(WindowSet& set, const std::vector<Pose>& poses,
         const auto f = static_cast<std::size_t>(start + k);
         for (int m = 0; m < kNumMarkers; ++m) {
             const Eigen::Vector3d p = w.frame.to_local(Eigen::Vector3d(markers[f].col(m)));
-            set.markers.insert(set.markers.end(), {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+            set.markers.insert(set.markers.end(), {static_cast<float>(p.x()), static_cast<float>(p.y()),
+                                                   static_cast<float>(p.z())});
         }
         for (int j = 0; j < kNumJoints; ++j) {
             const Eigen::Vector3d p = w.frame.to_local(joints[f].position[static_cast<std::size_t>(j)]);
-            set.joints.insert(set.joints.end(), {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+            set.joints.insert(set.joints.end(), {static_cast<float>(p.x()), static_cast<float>(p.y()),
+                                                 static_cast<float>(p.z())});
         }
         const auto feat = pose_to_features(w.frame.to_local(poses[f]));
         for (int i = 0; i < kPoseFeatures; ++i) {
@@ -260,11 +279,13 @@ MocapDataset build_dataset(const fs::path& folder, const DatasetOptions& options
     if (!(options.fps > 0.0)) {
         throw MotionError(fmt::format("dataset: frame rate {} must be positive", options.fps));
     }
-    if (options.speeds.empty() || std::any_of(options.speeds.begin(), options.speeds.end(), [](double v) { return !(v > 0.1 && v < 10.0); })) {
+    if (options.speeds.empty() || std::any_of(options.speeds.begin(), options.speeds.end(),
+                                              [](double v) { return !(v > 0.1 && v < 10.0); })) {
         throw MotionError("dataset: speed factors must be given and lie in (0.1, 10)");
     }
     if (options.primitive_stride < 1) {
-        throw MotionError(fmt::format("dataset: window stride {} must be at least 1", options.primitive_stride));
+        throw MotionError(
+            fmt::format("dataset: window stride {} must be at least 1", options.primitive_stride));
     }
     MocapDataset data;
     data.fps = options.fps;
@@ -277,8 +298,9 @@ MocapDataset build_dataset(const fs::path& folder, const DatasetOptions& options
             const BvhClip clip = read_bvh(row.file);
             const RetargetMap* map = detect_map(clip);
             if (!map) {
-                throw MotionError(fmt::format("{}: a skeleton none of the mapping tables knows (root '{}', {} joints)",
-                                              row.name, clip.joints.front().name, clip.joints.size()));
+                throw MotionError(
+                    fmt::format("{}: a skeleton none of the mapping tables knows (root '{}', {} joints)",
+                                row.name, clip.joints.front().name, clip.joints.size()));
             }
             const RetargetResult r = retarget(clip, *map, body, options.retarget, row.name);
             // Variants: the clip itself, then each augmentation (other speeds, the mirror image).
@@ -290,9 +312,11 @@ MocapDataset build_dataset(const fs::path& folder, const DatasetOptions& options
             for (const double speed : options.speeds) {
                 Motion src = r.motion;
                 src.fps *= speed; // played faster: the same frames in less time
-                Variant v{speed == 1.0 ? std::string() : fmt::format("speed {:.2f}", speed), resample(src, options.fps)};
+                Variant v{speed == 1.0 ? std::string() : fmt::format("speed {:.2f}", speed),
+                          resample(src, options.fps)};
                 if (options.mirror) {
-                    variants.push_back({v.name.empty() ? std::string("mirrored") : v.name + ", mirrored", mirror(v.motion)});
+                    variants.push_back(
+                        {v.name.empty() ? std::string("mirrored") : v.name + ", mirrored", mirror(v.motion)});
                 }
                 variants.push_back(std::move(v));
             }
@@ -301,8 +325,8 @@ MocapDataset build_dataset(const fs::path& folder, const DatasetOptions& options
             });
             const Motion& m = variants.front().motion;
             if (m.frames.size() < static_cast<std::size_t>(data.primitives.length)) {
-                throw MotionError(fmt::format("{}: {} frames at {} fps is shorter than one primitive", row.name,
-                                              m.frames.size(), options.fps));
+                throw MotionError(fmt::format("{}: {} frames at {} fps is shorter than one primitive",
+                                              row.name, m.frames.size(), options.fps));
             }
             const std::size_t first_clip = data.clips.size();
             for (const Variant& v : variants) {
@@ -333,17 +357,19 @@ MocapDataset build_dataset(const fs::path& folder, const DatasetOptions& options
                 for (WindowSet* set : {&data.primitives, &data.sequences}) {
                     const int stride = set == &data.primitives ? options.primitive_stride : set->length;
                     for (int s = 0; s + set->length <= info.frames; s += stride) {
-                        const std::vector<JointTransforms> span(joints.begin() + s, joints.begin() + s + set->length);
-                        const std::uint32_t labels = window_labels(body.skeleton(), span, options.fps, row.tags, row.category);
+                        const std::vector<JointTransforms> span(joints.begin() + s,
+                                                                joints.begin() + s + set->length);
+                        const std::uint32_t labels =
+                            window_labels(body.skeleton(), span, options.fps, row.tags, row.category);
                         append_window(*set, vm.frames, joints, markers, clip_id, s, labels, info.validation);
                     }
                 }
             }
             const ClipInfo& info = data.clips[first_clip];
             if (log) {
-                log(fmt::format("{:24} subject {:3} {:10} {:15} {:5.1f} s  contact {:.3f}{}", row.name, row.subject,
-                                label_name(std::countr_zero(row.category)), map->name, m.duration(), info.foot_contact,
-                                info.validation ? "  (validation)" : ""));
+                log(fmt::format("{:24} subject {:3} {:10} {:15} {:5.1f} s  contact {:.3f}{}", row.name,
+                                row.subject, label_name(std::countr_zero(row.category)), map->name,
+                                m.duration(), info.foot_contact, info.validation ? "  (validation)" : ""));
             }
         } catch (const MotionError& e) {
             data.rejected.push_back(e.what());
@@ -365,9 +391,16 @@ void write_dataset(const fs::path& file, const MocapDataset& data)
     meta["body"] = {{"height", data.body.height}, {"build", data.body.build}};
     meta["rejected"] = data.rejected;
     for (const ClipInfo& c : data.clips) {
-        meta["clips"].push_back({{"file", c.file}, {"variant", c.variant}, {"subject", c.subject}, {"category", c.category}, {"tags", c.tags},
-                                 {"mapping", c.mapping}, {"frames", c.frames}, {"validation", c.validation},
-                                 {"foot_contact", c.foot_contact}, {"mean_floor_shift", c.mean_floor_shift}});
+        meta["clips"].push_back({{"file", c.file},
+                                 {"variant", c.variant},
+                                 {"subject", c.subject},
+                                 {"category", c.category},
+                                 {"tags", c.tags},
+                                 {"mapping", c.mapping},
+                                 {"frames", c.frames},
+                                 {"validation", c.validation},
+                                 {"foot_contact", c.foot_contact},
+                                 {"mean_floor_shift", c.mean_floor_shift}});
     }
     if (data.clips.empty()) {
         meta["clips"] = nlohmann::json::array();
@@ -405,8 +438,9 @@ void write_dataset(const fs::path& file, const MocapDataset& data)
     put(&sum, 8);
 
     try {
-        geometry::write_atomically(file, "dataset",
-                                   [&](std::ostream& out) { out.write(buf.data(), static_cast<std::streamsize>(buf.size())); });
+        geometry::write_atomically(file, "dataset", [&](std::ostream& out) {
+            out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+        });
     } catch (const geometry::GeometryError& e) {
         throw MotionError(e.what());
     }
@@ -437,8 +471,9 @@ MocapDataset read_dataset(const fs::path& file)
     get(&version, 4);
     get(&reserved, 4);
     if (version != MocapDataset::format_version) {
-        throw MotionError(fmt::format("'{}' has format version {}, this build reads {}: rebuild it with inhabit-dataset",
-                                      what, version, MocapDataset::format_version));
+        throw MotionError(
+            fmt::format("'{}' has format version {}, this build reads {}: rebuild it with inhabit-dataset",
+                        what, version, MocapDataset::format_version));
     }
     std::uint64_t stored = 0;
     std::memcpy(&stored, buf.data() + buf.size() - 8, 8);
@@ -517,8 +552,9 @@ MocapDataset read_dataset(const fs::path& file)
             std::uint64_t n = 0;
             get(&n, 8);
             if (n != expect[static_cast<std::size_t>(a++)]) {
-                throw MotionError(fmt::format("'{}' is damaged: an array of {} values where the windows need {}", what, n,
-                                              expect[static_cast<std::size_t>(a - 1)]));
+                throw MotionError(
+                    fmt::format("'{}' is damaged: an array of {} values where the windows need {}", what, n,
+                                expect[static_cast<std::size_t>(a - 1)]));
             }
             v->resize(n);
             get(v->data(), n * sizeof(float));

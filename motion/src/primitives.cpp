@@ -2,16 +2,17 @@
 #include <inhabit/motion/primitives.hpp>
 #include <inhabit/motion/retarget.hpp>
 
-#include "primitive_net.hpp"
-
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <chrono>
-#include <dlfcn.h>
 #include <cmath>
+#include <dlfcn.h>
 #include <random>
 #include <thread>
+
+#include "primitive_net.hpp"
+#include "seed.hpp"
 
 namespace inhabit::motion {
 
@@ -54,10 +55,12 @@ struct PrimitiveAccess {
     static const PrimitiveModel::Impl& impl(const PrimitiveModel& m) { return *m.impl_; }
 };
 
-PrimitiveModel::PrimitiveModel(PrimitiveTask task, const BodyShape& body, int hidden, int latent, std::uint64_t seed)
+PrimitiveModel::PrimitiveModel(PrimitiveTask task, const BodyShape& body, int hidden, int latent,
+                               std::uint64_t seed)
 {
     if (hidden < 8 || hidden > 4096 || latent < 1 || latent > 1024) {
-        throw MotionError(fmt::format("primitive model: hidden {} and latent {} are out of range", hidden, latent));
+        throw MotionError(
+            fmt::format("primitive model: hidden {} and latent {} are out of range", hidden, latent));
     }
     torch::manual_seed(seed);
     impl_ = std::make_unique<Impl>(task, body, detail::NetConfig{hidden, latent});
@@ -68,10 +71,22 @@ PrimitiveModel::~PrimitiveModel() = default;
 PrimitiveModel::PrimitiveModel(PrimitiveModel&&) noexcept = default;
 PrimitiveModel& PrimitiveModel::operator=(PrimitiveModel&&) noexcept = default;
 
-PrimitiveTask PrimitiveModel::task() const { return impl_->task; }
-int PrimitiveModel::latent_dim() const { return impl_->net->config.latent; }
-int PrimitiveModel::hidden_dim() const { return impl_->net->config.hidden; }
-const BodyModel& PrimitiveModel::body() const { return impl_->body; }
+PrimitiveTask PrimitiveModel::task() const
+{
+    return impl_->task;
+}
+int PrimitiveModel::latent_dim() const
+{
+    return impl_->net->config.latent;
+}
+int PrimitiveModel::hidden_dim() const
+{
+    return impl_->net->config.hidden;
+}
+const BodyModel& PrimitiveModel::body() const
+{
+    return impl_->body;
+}
 
 std::size_t PrimitiveModel::parameters() const
 {
@@ -91,7 +106,8 @@ void PrimitiveModel::set_threads(int threads)
     if (auto* f = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
         f(1);
     }
-    torch::set_num_threads(threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+    torch::set_num_threads(threads > 0 ? threads
+                                       : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
 }
 
 void PrimitiveModel::save(const std::filesystem::path& file) const
@@ -102,11 +118,13 @@ void PrimitiveModel::save(const std::filesystem::path& file) const
         const BodyShape& s = impl_->body.skeleton().shape;
         a.write("inhabit_config",
                 torch::tensor({static_cast<double>(file_version), static_cast<double>(impl_->task),
-                               static_cast<double>(hidden_dim()), static_cast<double>(latent_dim()), s.height, s.build},
+                               static_cast<double>(hidden_dim()), static_cast<double>(latent_dim()), s.height,
+                               s.build},
                               torch::kFloat64));
         a.save_to(file.string());
     } catch (const c10::Error& e) {
-        throw MotionError(fmt::format("cannot write primitive model '{}': {}", file.string(), e.what_without_backtrace()));
+        throw MotionError(
+            fmt::format("cannot write primitive model '{}': {}", file.string(), e.what_without_backtrace()));
     }
 }
 
@@ -120,7 +138,8 @@ PrimitiveModel PrimitiveModel::load(const std::filesystem::path& file)
         a.load_from(file.string());
         torch::Tensor config;
         if (!a.try_read("inhabit_config", config) || config.numel() != 6) {
-            throw MotionError(fmt::format("'{}' is not an Inhabit primitive model (no configuration)", file.string()));
+            throw MotionError(
+                fmt::format("'{}' is not an Inhabit primitive model (no configuration)", file.string()));
         }
         const auto c = config.to(torch::kFloat64);
         const auto version = static_cast<std::int64_t>(c[0].item<double>());
@@ -132,14 +151,15 @@ PrimitiveModel PrimitiveModel::load(const std::filesystem::path& file)
         if (task != 0 && task != 1) {
             throw MotionError(fmt::format("primitive model '{}' names an unknown task", file.string()));
         }
-        PrimitiveModel m(static_cast<PrimitiveTask>(task), BodyShape{c[4].item<double>(), c[5].item<double>()},
+        PrimitiveModel m(static_cast<PrimitiveTask>(task),
+                         BodyShape{c[4].item<double>(), c[5].item<double>()},
                          static_cast<int>(c[2].item<double>()), static_cast<int>(c[3].item<double>()));
         m.impl_->net->load(a);
         m.impl_->net->eval();
         return m;
     } catch (const c10::Error& e) {
-        throw MotionError(fmt::format("primitive model '{}' is damaged or of another shape: {}", file.string(),
-                                      e.what_without_backtrace()));
+        throw MotionError(fmt::format("primitive model '{}' is damaged or of another shape: {}",
+                                      file.string(), e.what_without_backtrace()));
     }
 }
 
@@ -152,9 +172,10 @@ void PrimitiveModel::decode(const RowMatrixf& seed_markers, int seed_frames, con
     }
     if (seed_markers.cols() != seed_frames * detail::kMarkerFeatures || seed_pose.rows() != b ||
         seed_pose.cols() != kPoseFeatures || z.rows() != b || z.cols() != latent_dim()) {
-        throw MotionError(fmt::format("primitive decode: shapes {}x{}, {}x{}, {}x{} do not fit {} seed frame(s) and latent {}",
-                                      seed_markers.rows(), seed_markers.cols(), seed_pose.rows(), seed_pose.cols(),
-                                      z.rows(), z.cols(), seed_frames, latent_dim()));
+        throw MotionError(fmt::format(
+            "primitive decode: shapes {}x{}, {}x{}, {}x{} do not fit {} seed frame(s) and latent {}",
+            seed_markers.rows(), seed_markers.cols(), seed_pose.rows(), seed_pose.cols(), z.rows(), z.cols(),
+            seed_frames, latent_dim()));
     }
     if (!seed_markers.allFinite() || !seed_pose.allFinite() || !z.allFinite()) {
         throw MotionError("primitive decode: NaN or infinite input");
@@ -163,12 +184,14 @@ void PrimitiveModel::decode(const RowMatrixf& seed_markers, int seed_frames, con
     const torch::NoGradGuard no_grad;
     const c10::InferenceMode inference;
     auto& net = impl_->net;
-    const torch::Tensor sm = torch::from_blob(const_cast<float*>(seed_markers.data()), {b, seed_frames, detail::kMarkerFeatures});
+    const torch::Tensor sm =
+        torch::from_blob(const_cast<float*>(seed_markers.data()), {b, seed_frames, detail::kMarkerFeatures});
     const torch::Tensor sp = torch::from_blob(const_cast<float*>(seed_pose.data()), {b, kPoseFeatures});
     const torch::Tensor zz = torch::from_blob(const_cast<float*>(z.data()), {b, latent_dim()});
     const torch::Tensor hx = net->seed_state(sm);
-    const torch::Tensor poses = net->decode(hx, zz, sp, t).contiguous();               // [B, T, 135]
-    const torch::Tensor markers = impl_->fk.markers(poses.reshape({b * t, kPoseFeatures})).contiguous(); // [B·T, 67, 3]
+    const torch::Tensor poses = net->decode(hx, zz, sp, t).contiguous(); // [B, T, 135]
+    const torch::Tensor markers =
+        impl_->fk.markers(poses.reshape({b * t, kPoseFeatures})).contiguous(); // [B·T, 67, 3]
     out.poses.resize(b, t * kPoseFeatures);
     out.markers.resize(b, t * detail::kMarkerFeatures);
     std::copy_n(poses.data_ptr<float>(), out.poses.size(), out.poses.data());
@@ -179,16 +202,6 @@ void PrimitiveModel::decode(const RowMatrixf& seed_markers, int seed_frames, con
 // Training
 
 namespace {
-
-// Pose number `frame` of a stored float array of pose features (windows of a dataset set).
-Pose stored_pose(const std::vector<float>& poses, std::size_t frame)
-{
-    Eigen::VectorXd feat(kPoseFeatures);
-    for (int i = 0; i < kPoseFeatures; ++i) {
-        feat[i] = poses[frame * kPoseFeatures + static_cast<std::size_t>(i)];
-    }
-    return pose_from_features(feat);
-}
 
 // Which windows a task learns from: locomotion leaves out sitting, standing up and lying.
 bool in_task(PrimitiveTask task, std::uint32_t labels)
@@ -220,7 +233,8 @@ struct WindowTensors {
 WindowTensors gather(const MocapDataset& data, const std::vector<std::size_t>& ids)
 {
     const auto n = static_cast<std::int64_t>(ids.size());
-    WindowTensors t{torch::empty({n, kPrimitiveFrames, detail::kMarkerFeatures}), torch::empty({n, kPrimitiveFrames, kPoseFeatures})};
+    WindowTensors t{torch::empty({n, kPrimitiveFrames, detail::kMarkerFeatures}),
+                    torch::empty({n, kPrimitiveFrames, kPoseFeatures})};
     const std::size_t mstride = static_cast<std::size_t>(kPrimitiveFrames * detail::kMarkerFeatures);
     const std::size_t pstride = static_cast<std::size_t>(kPrimitiveFrames * kPoseFeatures);
     float* m = t.markers.data_ptr<float>();
@@ -237,8 +251,8 @@ struct Losses {
     torch::Tensor predicted; // [B, T, 135] generated pose features
 };
 
-Losses loss_of(PrimitiveModel::Impl& m, const torch::Tensor& markers, const torch::Tensor& poses, int seed_frames,
-               const TrainOptions& o, bool sample)
+Losses loss_of(PrimitiveModel::Impl& m, const torch::Tensor& markers, const torch::Tensor& poses,
+               int seed_frames, const TrainOptions& o, bool sample)
 {
     const int t = kPrimitiveFrames - seed_frames;
     const auto b = markers.size(0);
@@ -250,7 +264,8 @@ Losses loss_of(PrimitiveModel::Impl& m, const torch::Tensor& markers, const torc
     const auto [mu, logvar] = m.net->posterior(hx, future);
     const torch::Tensor z = sample ? mu + torch::randn_like(mu) * torch::exp(0.5 * logvar) : mu;
     const torch::Tensor pred_pose = m.net->decode(hx, z, last_pose, t);
-    const torch::Tensor pred = m.fk.markers(pred_pose.reshape({b * t, kPoseFeatures})).reshape({b, t, detail::kMarkerFeatures});
+    const torch::Tensor pred =
+        m.fk.markers(pred_pose.reshape({b * t, kPoseFeatures})).reshape({b, t, detail::kMarkerFeatures});
     Losses l;
     l.rec = (pred - future).abs().mean();
     const torch::Tensor last = seed.select(1, seed_frames - 1).unsqueeze(1);
@@ -264,7 +279,6 @@ Losses loss_of(PrimitiveModel::Impl& m, const torch::Tensor& markers, const torc
     l.predicted = pred_pose;
     return l;
 }
-
 
 // Canonical frames (reference §0.1) of a batch from joint positions [B, 22, 3]: R [B, 3, 3] with
 // columns x, y, z, and the origin T [B, 3].
@@ -287,7 +301,8 @@ torch::Tensor points_to_local(const torch::Tensor& p, const torch::Tensor& r, co
 }
 
 // Pose features [B, F, 135] between frames: only the root position and rotation change.
-torch::Tensor poses_to_frame(const torch::Tensor& poses, const torch::Tensor& r, const torch::Tensor& t, bool to_local)
+torch::Tensor poses_to_frame(const torch::Tensor& poses, const torch::Tensor& r, const torch::Tensor& t,
+                             bool to_local)
 {
     const auto b = poses.size(0);
     const torch::Tensor root = poses.index({Slice(), Slice(), Slice(0, 3)});
@@ -307,8 +322,8 @@ torch::Tensor poses_to_frame(const torch::Tensor& poses, const torch::Tensor& r,
 
 // Stage 2 (reference §1.3): chained primitives along 100-frame sequences; each is seeded with the
 // previous one's last two generated frames (detached) in their own canonical frame.
-Losses rollout_loss(PrimitiveModel::Impl& m, const torch::Tensor& markers, const torch::Tensor& poses, int primitives,
-                    const TrainOptions& o, bool sample)
+Losses rollout_loss(PrimitiveModel::Impl& m, const torch::Tensor& markers, const torch::Tensor& poses,
+                    int primitives, const TrainOptions& o, bool sample)
 {
     const auto b = markers.size(0);
     const auto length = markers.size(1);
@@ -320,13 +335,19 @@ Losses rollout_loss(PrimitiveModel::Impl& m, const torch::Tensor& markers, const
         if (t0 + kPrimitiveFrames > length) {
             break;
         }
-        const auto [seed_markers, seed_joints] = m.fk.markers_and_joints(seed.reshape({b * 2, kPoseFeatures}));
+        const auto [seed_markers, seed_joints] =
+            m.fk.markers_and_joints(seed.reshape({b * 2, kPoseFeatures}));
         const auto [r, t] = canonical_frames(seed_joints.reshape({b, 2, kNumJoints, 3}).select(1, 0));
-        const torch::Tensor sm = points_to_local(seed_markers.reshape({b, 2, kNumMarkers, 3}), r, t).reshape({b, 2, detail::kMarkerFeatures});
+        const torch::Tensor sm = points_to_local(seed_markers.reshape({b, 2, kNumMarkers, 3}), r, t)
+                                     .reshape({b, 2, detail::kMarkerFeatures});
         const torch::Tensor sp = poses_to_frame(seed, r, t, true);
-        const torch::Tensor fm = points_to_local(markers.index({Slice(), Slice(t0 + 2, t0 + kPrimitiveFrames)}).reshape({b, 8, kNumMarkers, 3}), r, t)
-                                     .reshape({b, 8, detail::kMarkerFeatures});
-        const torch::Tensor fp = poses_to_frame(poses.index({Slice(), Slice(t0 + 2, t0 + kPrimitiveFrames)}), r, t, true);
+        const torch::Tensor fm =
+            points_to_local(markers.index({Slice(), Slice(t0 + 2, t0 + kPrimitiveFrames)})
+                                .reshape({b, 8, kNumMarkers, 3}),
+                            r, t)
+                .reshape({b, 8, detail::kMarkerFeatures});
+        const torch::Tensor fp =
+            poses_to_frame(poses.index({Slice(), Slice(t0 + 2, t0 + kPrimitiveFrames)}), r, t, true);
         const Losses l = loss_of(m, torch::cat({sm, fm}, 1), torch::cat({sp, fp}, 1), 2, o, sample);
         if (count == 0) {
             sum = l;
@@ -373,19 +394,22 @@ TrainReport train_primitives(PrimitiveModel& model, const MocapDataset& data, co
                              const std::function<void(const EpochReport&)>& progress)
 {
     if (o.epochs < 1 || o.batch < 1 || !(o.lr > 0.0)) {
-        throw MotionError(fmt::format("training: epochs {}, batch {} and lr {} must be positive", o.epochs, o.batch, o.lr));
+        throw MotionError(
+            fmt::format("training: epochs {}, batch {} and lr {} must be positive", o.epochs, o.batch, o.lr));
     }
     auto& m = *model.impl_;
     const std::vector<std::size_t> train_ids = task_windows(data, m.task, false);
     const std::vector<std::size_t> val_ids = task_windows(data, m.task, true);
     if (train_ids.empty()) {
-        throw MotionError(fmt::format("training: the dataset has no {} windows for training", to_string(m.task)));
+        throw MotionError(
+            fmt::format("training: the dataset has no {} windows for training", to_string(m.task)));
     }
     PrimitiveModel::set_threads(o.threads);
     const WindowTensors train = o.rollout ? gather_sequences(data, m.task, false) : gather(data, train_ids);
     const WindowTensors val = o.rollout ? gather_sequences(data, m.task, true) : gather(data, val_ids);
     if (train.markers.size(0) == 0) {
-        throw MotionError(fmt::format("training: the dataset has no {} sequences for rollout training", to_string(m.task)));
+        throw MotionError(
+            fmt::format("training: the dataset has no {} sequences for rollout training", to_string(m.task)));
     }
     // A rollout step decodes `rollout_primitives` primitives per sequence: fewer sequences per batch.
     const int batch = o.rollout ? std::max(1, o.batch / std::max(1, o.rollout_primitives)) : o.batch;
@@ -407,14 +431,16 @@ TrainReport train_primitives(PrimitiveModel& model, const MocapDataset& data, co
             a.read("epoch", ep);
             first = static_cast<int>(ep.item<std::int64_t>()) + 1;
         } catch (const c10::Error& e) {
-            throw MotionError(fmt::format("cannot resume from checkpoint '{}': {}", o.checkpoint.string(), e.what_without_backtrace()));
+            throw MotionError(fmt::format("cannot resume from checkpoint '{}': {}", o.checkpoint.string(),
+                                          e.what_without_backtrace()));
         }
     }
     report.first_epoch = first;
     const auto start = Clock::now();
     const auto n = train.markers.size(0);
     const std::int64_t steps_all = (n + batch - 1) / batch;
-    const std::int64_t steps = o.max_steps_per_epoch > 0 ? std::min<std::int64_t>(steps_all, o.max_steps_per_epoch) : steps_all;
+    const std::int64_t steps =
+        o.max_steps_per_epoch > 0 ? std::min<std::int64_t>(steps_all, o.max_steps_per_epoch) : steps_all;
     for (int epoch = first; epoch <= o.epochs; ++epoch) {
         const double factor = 1.0 - std::max(0, epoch - 1 - o.lr_constant_epochs) /
                                         static_cast<double>(o.epochs - o.lr_constant_epochs + 1);
@@ -431,10 +457,13 @@ TrainReport train_primitives(PrimitiveModel& model, const MocapDataset& data, co
         const auto e0 = Clock::now();
         std::size_t seen = 0;
         for (std::int64_t s = 0; s < steps; ++s) {
-            const torch::Tensor idx = order.index({Slice(s * batch, std::min<std::int64_t>(n, (s + 1) * batch))});
+            const torch::Tensor idx =
+                order.index({Slice(s * batch, std::min<std::int64_t>(n, (s + 1) * batch))});
             const int seed_frames = 1 + static_cast<int>(s % 2); // both seed lengths, alternating
-            const torch::Tensor bm = train.markers.index_select(0, idx), bp = train.poses.index_select(0, idx);
-            const Losses l = o.rollout ? rollout_loss(m, bm, bp, o.rollout_primitives, o, true) : loss_of(m, bm, bp, seed_frames, o, true);
+            const torch::Tensor bm = train.markers.index_select(0, idx),
+                                bp = train.poses.index_select(0, idx);
+            const Losses l = o.rollout ? rollout_loss(m, bm, bp, o.rollout_primitives, o, true)
+                                       : loss_of(m, bm, bp, seed_frames, o, true);
             opt.zero_grad();
             l.total.backward();
             torch::nn::utils::clip_grad_norm_(m.net->parameters(), 10.0);
@@ -455,7 +484,8 @@ TrainReport train_primitives(PrimitiveModel& model, const MocapDataset& data, co
             const torch::NoGradGuard no_grad;
             double sum = 0.0;
             if (o.rollout) {
-                sum = rollout_loss(m, val.markers, val.poses, o.rollout_primitives, o, false).rec.item<double>();
+                sum = rollout_loss(m, val.markers, val.poses, o.rollout_primitives, o, false)
+                          .rec.item<double>();
             } else {
                 for (const int sf : {1, 2}) {
                     sum += loss_of(m, val.markers, val.poses, sf, o, false).rec.item<double>() / 2.0;
@@ -484,7 +514,8 @@ TrainReport train_primitives(PrimitiveModel& model, const MocapDataset& data, co
                 a.save_to(tmp);
                 std::filesystem::rename(tmp, o.checkpoint);
             } catch (const std::exception& e) {
-                throw MotionError(fmt::format("cannot write checkpoint '{}': {}", o.checkpoint.string(), e.what()));
+                throw MotionError(
+                    fmt::format("cannot write checkpoint '{}': {}", o.checkpoint.string(), e.what()));
             }
         }
     }
@@ -496,27 +527,26 @@ TrainReport train_primitives(PrimitiveModel& model, const MocapDataset& data, co
 // ---------------------------------------------------------------------------------------------
 // Rollouts and evaluation
 
-namespace {
-
-// Seed inputs of a primitive from world poses: the canonical frame of the first seed frame, the
-// seed markers and the last seed pose in it.
-struct SeedInput {
-    BodyFrame frame;
-    Eigen::RowVectorXf markers;
-    Eigen::RowVectorXf pose;
-};
+namespace detail {
 
 SeedInput seed_input(const BodyModel& body, const std::vector<Pose>& seed)
 {
     SeedInput s;
     s.frame = BodyFrame::from_joints(body.joints(seed.front()));
     s.markers.resize(static_cast<Eigen::Index>(seed.size()) * detail::kMarkerFeatures);
+    s.joints.resize(static_cast<Eigen::Index>(seed.size()) * 3 * kNumJoints);
     for (std::size_t k = 0; k < seed.size(); ++k) {
         const Pose local = s.frame.to_local(seed[k]);
-        const Markers mk = body.markers(body.joints(local));
+        const JointTransforms j = body.joints(local);
+        const Markers mk = body.markers(j);
+        for (int i = 0; i < kNumJoints; ++i) {
+            s.joints.segment<3>(static_cast<Eigen::Index>(k) * 3 * kNumJoints + 3 * i) =
+                j.position[static_cast<std::size_t>(i)].cast<float>().transpose();
+        }
         for (int i = 0; i < kNumMarkers; ++i) {
             for (int c = 0; c < 3; ++c) {
-                s.markers[static_cast<Eigen::Index>(k) * detail::kMarkerFeatures + 3 * i + c] = static_cast<float>(mk(c, i));
+                s.markers[static_cast<Eigen::Index>(k) * detail::kMarkerFeatures + 3 * i + c] =
+                    static_cast<float>(mk(c, i));
             }
         }
         if (k + 1 == seed.size()) {
@@ -530,23 +560,30 @@ std::vector<Pose> to_world(const BodyFrame& f, const Eigen::Ref<const Eigen::Row
 {
     std::vector<Pose> out;
     for (int t = 0; t < frames; ++t) {
-        const Eigen::VectorXd feat = poses.segment(t * kPoseFeatures, kPoseFeatures).transpose().cast<double>();
+        const Eigen::VectorXd feat =
+            poses.segment(t * kPoseFeatures, kPoseFeatures).transpose().cast<double>();
         out.push_back(f.to_world(pose_from_features(feat)));
     }
     return out;
 }
 
+} // namespace detail
+
+using detail::seed_input;
+using detail::SeedInput;
+using detail::to_world;
+
+namespace {
+
 // The first two frames of a primitive window, back in the world (floor at z = 0) where the
 // contact and height metrics are defined.
 std::vector<Pose> world_seed(const MocapDataset& data, std::size_t window)
 {
-    const auto& win = data.primitives.windows[window];
-    const std::size_t first = window * kPrimitiveFrames;
-    return {win.frame.to_world(stored_pose(data.primitives.poses, first)),
-            win.frame.to_world(stored_pose(data.primitives.poses, first + 1))};
+    return {data.primitives.world_pose(window, 0), data.primitives.world_pose(window, 1)};
 }
 
-double mean_marker_distance(const Eigen::Ref<const Eigen::RowVectorXf>& a, const Eigen::Ref<const Eigen::RowVectorXf>& b)
+double mean_marker_distance(const Eigen::Ref<const Eigen::RowVectorXf>& a,
+                            const Eigen::Ref<const Eigen::RowVectorXf>& b)
 {
     double sum = 0.0;
     const Eigen::Index n = a.size() / 3;
@@ -558,7 +595,8 @@ double mean_marker_distance(const Eigen::Ref<const Eigen::RowVectorXf>& a, const
 
 } // namespace
 
-Motion rollout(const PrimitiveModel& model, const std::vector<Pose>& seed, int primitives, std::uint64_t rng_seed)
+Motion rollout(const PrimitiveModel& model, const std::vector<Pose>& seed, int primitives,
+               std::uint64_t rng_seed)
 {
     if (seed.empty() || seed.size() > 2) {
         throw MotionError(fmt::format("rollout: the seed has {} frames (1 or 2)", seed.size()));
@@ -596,7 +634,8 @@ EvalReport evaluate_primitives(const PrimitiveModel& model, const MocapDataset& 
     const BodyModel& body = model.body();
     std::vector<std::size_t> ids = task_windows(data, model.task(), true);
     if (ids.empty()) {
-        ids = task_windows(data, model.task(), false); // no held-out subject for this task: say so via windows
+        ids =
+            task_windows(data, model.task(), false); // no held-out subject for this task: say so via windows
     }
     r.windows = ids.size();
     if (ids.empty()) {
@@ -617,7 +656,8 @@ EvalReport evaluate_primitives(const PrimitiveModel& model, const MocapDataset& 
             const torch::Tensor mu = impl.net->posterior(hx, future).first;
             const torch::Tensor pose = impl.net->decode(hx, mu, w.poses.select(1, sf - 1), t);
             const auto b = w.markers.size(0);
-            const torch::Tensor pred = impl.fk.markers(pose.reshape({b * t, kPoseFeatures})).reshape({b, t, kNumMarkers, 3});
+            const torch::Tensor pred =
+                impl.fk.markers(pose.reshape({b * t, kPoseFeatures})).reshape({b, t, kNumMarkers, 3});
             sum += (pred - future.reshape({b, t, kNumMarkers, 3})).norm(2, -1).mean().item<double>() / 2.0;
         }
         r.reconstruction = sum;
@@ -635,7 +675,7 @@ EvalReport evaluate_primitives(const PrimitiveModel& model, const MocapDataset& 
             if (!win.validation || !in_task(model.task(), win.labels)) {
                 continue;
             }
-            std::vector<Pose> current = {stored_pose(data.sequences.poses, w * L), stored_pose(data.sequences.poses, w * L + 1)};
+            std::vector<Pose> current = {data.sequences.local_pose(w, 0), data.sequences.local_pose(w, 1)};
             for (int p = 0; p < 8; ++p) {
                 const std::size_t t0 = static_cast<std::size_t>(p) * 8;
                 if (t0 + kPrimitiveFrames > L) {
@@ -646,22 +686,28 @@ EvalReport evaluate_primitives(const PrimitiveModel& model, const MocapDataset& 
                 torch::Tensor future = torch::empty({1, 8, detail::kMarkerFeatures});
                 Eigen::RowVectorXf truth(8 * detail::kMarkerFeatures);
                 for (int f = 0; f < 8; ++f) {
-                    const float* src = &data.sequences.markers[(w * L + t0 + 2 + static_cast<std::size_t>(f)) * mstride];
+                    const float* src =
+                        &data.sequences.markers[(w * L + t0 + 2 + static_cast<std::size_t>(f)) * mstride];
                     for (int i = 0; i < kNumMarkers; ++i) {
-                        const Eigen::Vector3d local = in.frame.to_local(Eigen::Vector3d(src[3 * i], src[3 * i + 1], src[3 * i + 2]));
+                        const Eigen::Vector3d local =
+                            in.frame.to_local(Eigen::Vector3d(src[3 * i], src[3 * i + 1], src[3 * i + 2]));
                         for (int c = 0; c < 3; ++c) {
                             truth[f * detail::kMarkerFeatures + 3 * i + c] = static_cast<float>(local[c]);
                             future[0][f][3 * i + c] = static_cast<float>(local[c]);
                         }
                     }
                 }
-                const torch::Tensor sm = torch::from_blob(const_cast<float*>(in.markers.data()), {1, 2, detail::kMarkerFeatures}).clone();
-                const torch::Tensor sp = torch::from_blob(const_cast<float*>(in.pose.data()), {1, kPoseFeatures}).clone();
+                const torch::Tensor sm =
+                    torch::from_blob(const_cast<float*>(in.markers.data()), {1, 2, detail::kMarkerFeatures})
+                        .clone();
+                const torch::Tensor sp =
+                    torch::from_blob(const_cast<float*>(in.pose.data()), {1, kPoseFeatures}).clone();
                 const torch::Tensor hx = impl.net->seed_state(sm);
                 const torch::Tensor mu = impl.net->posterior(hx, future).first;
                 const torch::Tensor pose = impl.net->decode(hx, mu, sp, 8).contiguous();
                 const torch::Tensor pred = impl.fk.markers(pose.reshape({8, kPoseFeatures})).contiguous();
-                const Eigen::Map<const Eigen::RowVectorXf> pm(pred.data_ptr<float>(), 8 * detail::kMarkerFeatures);
+                const Eigen::Map<const Eigen::RowVectorXf> pm(pred.data_ptr<float>(),
+                                                              8 * detail::kMarkerFeatures);
                 sum += mean_marker_distance(pm, truth);
                 ++count;
                 const Eigen::Map<const Eigen::RowVectorXf> pp(pose.data_ptr<float>(), 8 * kPoseFeatures);
@@ -681,8 +727,8 @@ EvalReport evaluate_primitives(const PrimitiveModel& model, const MocapDataset& 
         int skate_frames = 0;
         r.pelvis_min = INFINITY;
         r.pelvis_max = -INFINITY;
-        const std::array<int, 4> feet = {index(Joint::left_ankle), index(Joint::left_foot), index(Joint::right_ankle),
-                                         index(Joint::right_foot)};
+        const std::array<int, 4> feet = {index(Joint::left_ankle), index(Joint::left_foot),
+                                         index(Joint::right_ankle), index(Joint::right_foot)};
         for (int k = 0; k < rollouts; ++k) {
             const std::vector<Pose> seed_poses = world_seed(data, ids[pick() % ids.size()]);
             const Motion m = rollout(model, seed_poses, std::min(per, random_primitives - k * per), pick());
@@ -696,7 +742,8 @@ EvalReport evaluate_primitives(const PrimitiveModel& model, const MocapDataset& 
             for (std::size_t f = 1; f < j.size(); ++f) {
                 int low = feet[0];
                 for (const int q : feet) {
-                    if (j[f].position[static_cast<std::size_t>(q)].z() < j[f].position[static_cast<std::size_t>(low)].z()) {
+                    if (j[f].position[static_cast<std::size_t>(q)].z() <
+                        j[f].position[static_cast<std::size_t>(low)].z()) {
                         low = q;
                     }
                 }

@@ -19,30 +19,41 @@ int main(int argc, char** argv)
     std::string folder = INHABIT_SHARED_DIR "/data/mocap";
     std::string out = "mocap.inhds";
     im::DatasetOptions options;
-    app.add_option("--mocap", folder, "folder with BVH files and INDEX.tsv files (searched recursively)")->capture_default_str();
+    app.add_option("--mocap", folder, "folder with BVH files and INDEX.tsv files (searched recursively)")
+        ->capture_default_str();
     app.add_option("-o,--out", out, "dataset file to write")->capture_default_str();
-    app.add_option("--validation-subjects", options.validation_subjects, "subjects held out for validation, comma-separated")
+    app.add_option("--validation-subjects", options.validation_subjects,
+                   "subjects held out for validation, comma-separated")
         ->delimiter(',')
         ->capture_default_str();
-    app.add_option("--height", options.body.height, "canonical body height [m]")->check(CLI::Range(1.4, 2.1))->capture_default_str();
-    app.add_option("--build", options.body.build, "canonical body build, -1 slim .. 1 heavy")->check(CLI::Range(-1.0, 1.0))->capture_default_str();
+    app.add_option("--height", options.body.height, "canonical body height [m]")
+        ->check(CLI::Range(1.4, 2.1))
+        ->capture_default_str();
+    app.add_option("--build", options.body.build, "canonical body build, -1 slim .. 1 heavy")
+        ->check(CLI::Range(-1.0, 1.0))
+        ->capture_default_str();
     app.add_option("--stride", options.primitive_stride, "frames between primitive windows (10: no overlap)")
         ->check(CLI::Range(1, 10))
         ->capture_default_str();
     app.add_flag("--mirror", options.mirror, "add each clip's left-right mirror image");
-    app.add_option("--speeds", options.speeds, "playback speed factors, comma-separated (1 is the clip itself)")
+    app.add_option("--speeds", options.speeds,
+                   "playback speed factors, comma-separated (1 is the clip itself)")
         ->delimiter(',')
         ->capture_default_str();
     CLI11_PARSE(app, argc, argv);
     try {
         fmt::print("Reading {}\n", folder);
-        const im::MocapDataset d = im::build_dataset(folder, options, [](const std::string& line) { fmt::print("  {}\n", line); });
-        fmt::print("\n{} clips read, {} rejected; {} primitive windows (10 frames), {} sequence windows (100 frames) at {} fps\n",
+        const im::MocapDataset d =
+            im::build_dataset(folder, options, [](const std::string& line) { fmt::print("  {}\n", line); });
+        fmt::print("\n{} clips read, {} rejected; {} primitive windows (10 frames), {} sequence windows (100 "
+                   "frames) at {} fps\n",
                    d.clips.size(), d.rejected.size(), d.primitives.size(), d.sequences.size(), d.fps);
-        fmt::print("\n| category | train [h] | validation [h] | train [min] | validation [min] |\n|---|---|---|---|---|\n");
+        fmt::print("\n| category | train [h] | validation [h] | train [min] | validation [min] "
+                   "|\n|---|---|---|---|---|\n");
         for (int b = 0; b < im::kNumLabels; ++b) {
             const double t = d.seconds(1u << b, false), v = d.seconds(1u << b, true);
-            fmt::print("| {} | {:.4f} | {:.4f} | {:.1f} | {:.1f} |\n", im::label_name(b), t / 3600, v / 3600, t / 60, v / 60);
+            fmt::print("| {} | {:.4f} | {:.4f} | {:.1f} | {:.1f} |\n", im::label_name(b), t / 3600, v / 3600,
+                       t / 60, v / 60);
         }
         double contact = 0.0, frames = 0.0;
         for (const auto& c : d.clips) {
@@ -70,7 +81,8 @@ int main(int argc, char** argv)
             }
         }
         im::write_dataset(out, d);
-        fmt::print("\nWrote {} ({:.1f} MB)\n", out, static_cast<double>(std::filesystem::file_size(out)) / 1e6);
+        fmt::print("\nWrote {} ({:.1f} MB)\n", out,
+                   static_cast<double>(std::filesystem::file_size(out)) / 1e6);
         return d.clips.empty() ? 1 : 0;
     } catch (const std::exception& e) {
         fmt::print(stderr, "inhabit-dataset: {}\n", e.what());

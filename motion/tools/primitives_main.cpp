@@ -12,16 +12,14 @@
 #include <filesystem>
 #include <fstream>
 
+#include "tool_util.hpp"
+
 namespace im = inhabit::motion;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string duration(double s)
-{
-    const int t = static_cast<int>(s + 0.5);
-    return t >= 3600 ? fmt::format("{}h{:02}m", t / 3600, t / 60 % 60) : fmt::format("{}m{:02}s", t / 60, t % 60);
-}
+using inhabit::tools::duration;
 
 std::string eval_table(const im::EvalReport& e)
 {
@@ -34,8 +32,8 @@ std::string eval_table(const im::EvalReport& e)
         "| random rollouts: foot skating [m/s] | {:.3f} |\n"
         "| random rollouts: pelvis height min / max [m] | {:.2f} / {:.2f} |\n"
         "| diversity: mean pairwise marker distance of 16 rollouts of 8 primitives [m] | {:.3f} |\n",
-        e.windows, e.reconstruction, e.rollout, e.random_primitives, e.foot_contact, e.foot_skating, e.pelvis_min,
-        e.pelvis_max, e.diversity);
+        e.windows, e.reconstruction, e.rollout, e.random_primitives, e.foot_contact, e.foot_skating,
+        e.pelvis_min, e.pelvis_max, e.diversity);
 }
 
 } // namespace
@@ -45,7 +43,8 @@ int main(int argc, char** argv)
     CLI::App app{"Train and evaluate Inhabit's motion primitive models"};
     app.require_subcommand(1);
     auto* train = app.add_subcommand("train", "train a model on a dataset written by inhabit-dataset");
-    auto* eval = app.add_subcommand("eval", "print the quality table of a model on a dataset's held-out subjects");
+    auto* eval =
+        app.add_subcommand("eval", "print the quality table of a model on a dataset's held-out subjects");
     std::string data_file, out_dir = "models", task_name = "locomotion", model_file;
     im::TrainOptions o;
     std::uint64_t eval_seed = 7;
@@ -55,19 +54,27 @@ int main(int argc, char** argv)
         c->add_option("--threads", o.threads, "CPU threads (0: all)")->capture_default_str();
     }
     train->add_option("--task", task_name, "locomotion or interaction")->capture_default_str();
-    train->add_option("--out", out_dir, "folder for the weights, the model card and the checkpoint")->capture_default_str();
+    train->add_option("--out", out_dir, "folder for the weights, the model card and the checkpoint")
+        ->capture_default_str();
     train->add_option("--epochs", o.epochs, "epochs")->check(CLI::Range(1, 100000))->capture_default_str();
     train->add_option("--batch", o.batch, "batch size")->check(CLI::Range(1, 4096))->capture_default_str();
     train->add_option("--lr", o.lr, "Adam learning rate")->capture_default_str();
-    train->add_option("--lr-constant", o.lr_constant_epochs, "epochs at the full rate before the linear decay")->capture_default_str();
+    train
+        ->add_option("--lr-constant", o.lr_constant_epochs, "epochs at the full rate before the linear decay")
+        ->capture_default_str();
     train->add_option("--seed", o.seed, "random seed")->capture_default_str();
-    train->add_option("--hidden", hidden, "GRU / MLP width (reference: 256)")->check(CLI::Range(16, 1024))->capture_default_str();
-    train->add_option("--latent", latent, "latent size (reference: 128)")->check(CLI::Range(4, 512))->capture_default_str();
+    train->add_option("--hidden", hidden, "GRU / MLP width (reference: 256)")
+        ->check(CLI::Range(16, 1024))
+        ->capture_default_str();
+    train->add_option("--latent", latent, "latent size (reference: 128)")
+        ->check(CLI::Range(4, 512))
+        ->capture_default_str();
     train->add_option("--save-every", o.save_every, "epochs between checkpoints")->capture_default_str();
     train->add_flag("--resume", o.resume, "continue from the checkpoint in --out");
     std::string init_file;
     train->add_option("--init", init_file, "start from these weights (stage 2 starts from stage 1)");
-    train->add_flag("--rollout", o.rollout, "stage 2: fine-tune on chained primitives along 100-frame sequences");
+    train->add_flag("--rollout", o.rollout,
+                    "stage 2: fine-tune on chained primitives along 100-frame sequences");
     train->add_option("--rollout-primitives", o.rollout_primitives, "primitives chained per sequence")
         ->check(CLI::Range(1, 12))
         ->capture_default_str();
@@ -81,18 +88,22 @@ int main(int argc, char** argv)
         if (*eval) {
             im::PrimitiveModel::set_threads(o.threads);
             const im::PrimitiveModel model = im::PrimitiveModel::load(model_file);
-            fmt::print("{} model {} on {} (held-out subjects)\n\n", im::to_string(model.task()), model_file, data_file);
+            fmt::print("{} model {} on {} (held-out subjects)\n\n", im::to_string(model.task()), model_file,
+                       data_file);
             fmt::print("{}", eval_table(im::evaluate_primitives(model, data, eval_seed)));
             return 0;
         }
         const im::PrimitiveTask task = im::parse_task(task_name);
         fs::create_directories(out_dir);
         const fs::path weights = fs::path(out_dir) / fmt::format("primitives_{}.pt", task_name);
-        o.checkpoint = fs::path(out_dir) / fmt::format("primitives_{}{}.ckpt", task_name, o.rollout ? "_rollout" : "");
-        im::PrimitiveModel model = init_file.empty() ? im::PrimitiveModel(task, data.body, hidden, latent, o.seed)
-                                                     : im::PrimitiveModel::load(init_file);
+        o.checkpoint =
+            fs::path(out_dir) / fmt::format("primitives_{}{}.ckpt", task_name, o.rollout ? "_rollout" : "");
+        im::PrimitiveModel model = init_file.empty()
+                                       ? im::PrimitiveModel(task, data.body, hidden, latent, o.seed)
+                                       : im::PrimitiveModel::load(init_file);
         if (model.task() != task) {
-            throw im::MotionError(fmt::format("--init {} is a {} model, not {}", init_file, im::to_string(model.task()), task_name));
+            throw im::MotionError(fmt::format("--init {} is a {} model, not {}", init_file,
+                                              im::to_string(model.task()), task_name));
         }
         hidden = model.hidden_dim();
         latent = model.latent_dim();
@@ -111,12 +122,14 @@ int main(int argc, char** argv)
                 stage1 = text.substr(a + 6, b - a - 6); // already a two-stage card: keep its first command
             }
         }
-        fmt::print("Training the {} primitive model ({} parameters) on {}\n", task_name, model.parameters(), data_file);
+        fmt::print("Training the {} primitive model ({} parameters) on {}\n", task_name, model.parameters(),
+                   data_file);
         const im::TrainReport r = im::train_primitives(model, data, o, [](const im::EpochReport& e) {
-            fmt::print("epoch {:4}/{}  loss {:.4f} (rec {:.4f} td {:.4f} pose {:.4f} kl {:.4f})  val rec {:.4f}  "
-                       "{:6.0f} samples/s  ETA {}\n",
-                       e.epoch, e.epochs, e.loss, e.rec, e.td, e.pose, e.kld, e.val_rec, e.samples_per_second,
-                       duration(e.eta_seconds));
+            fmt::print(
+                "epoch {:4}/{}  loss {:.4f} (rec {:.4f} td {:.4f} pose {:.4f} kl {:.4f})  val rec {:.4f}  "
+                "{:6.0f} samples/s  ETA {}\n",
+                e.epoch, e.epochs, e.loss, e.rec, e.td, e.pose, e.kld, e.val_rec, e.samples_per_second,
+                duration(e.eta_seconds));
             std::fflush(stdout);
         });
         model.save(weights);
@@ -140,43 +153,68 @@ int main(int argc, char** argv)
         std::ofstream card(fs::path(out_dir) / fmt::format("primitives_{}.md", task_name));
         card << fmt::format(
             "# Motion primitive model: {task}\n\n"
-            "A conditional VAE over one motion primitive (10 frames at 40 fps): from a 1- or 2-frame seed of 67 SSM2\n"
-            "markers in the canonical body frame and a {latent}-d latent, it generates the next 9 or 8 frames as poses of\n"
-            "the canonical body (root + 6D joint rotations), whose markers follow by forward kinematics. Architecture\n"
-            "after the reference's GAMMA MPVAE (GRU seed and future encoders, residual GRU decoder; hidden {hidden},\n"
-            "latent {latent}); one network serves both seed lengths. Weights: `primitives_{task}.pt` ({params} parameters).\n\n"
+            "A conditional VAE over one motion primitive (10 frames at 40 fps): from a 1- or 2-frame seed of "
+            "67 SSM2\n"
+            "markers in the canonical body frame and a {latent}-d latent, it generates the next 9 or 8 "
+            "frames as poses of\n"
+            "the canonical body (root + 6D joint rotations), whose markers follow by forward kinematics. "
+            "Architecture\n"
+            "after the reference's GAMMA MPVAE (GRU seed and future encoders, residual GRU decoder; hidden "
+            "{hidden},\n"
+            "latent {latent}); one network serves both seed lengths. Weights: `primitives_{task}.pt` "
+            "({params} parameters).\n\n"
             "## Data\n\n"
-            "`{data}`: CMU motion capture (mocap.cs.cmu.edu; see ../shared/data/mocap/README.md), {clips} clips\n"
-            "retargeted onto the default body (1.75 m) plus {aug} augmented copies (left-right mirror, playback\n"
+            "`{data}`: CMU motion capture (mocap.cs.cmu.edu; see ../shared/data/mocap/README.md), {clips} "
+            "clips\n"
+            "retargeted onto the default body (1.75 m) plus {aug} augmented copies (left-right mirror, "
+            "playback\n"
             "speed); {units}, held-out subjects for validation.\n"
             "Task selection: {sel}.\n\n"
             "## Command\n\n{stage1}```sh\n{cmd}\n```\n\n"
-            "Epochs {epochs}, batch {batch}, Adam lr {lr} (constant for {fix} epochs, then linear to 0), losses: marker L1\n"
-            "+ {wtd} × frame-difference L1 + {wp} × pose-feature L1 + {wk} × robust KL; seed {seed}; wall time {wall}.\n"
+            "Epochs {epochs}, batch {batch}, Adam lr {lr} (constant for {fix} epochs, then linear to 0), "
+            "losses: marker L1\n"
+            "+ {wtd} × frame-difference L1 + {wp} × pose-feature L1 + {wk} × robust KL; seed {seed}; wall "
+            "time {wall}.\n"
             "Final training loss {loss:.4f}, validation marker L1 {vrec:.4f} m.\n\n"
             "## Quality (`inhabit-primitives eval --model primitives_{task}.pt --data {data}`)\n\n{table}\n"
             "## What it cannot do\n\n"
-            "- It has seen about {minutes:.1f} minutes of captured motion: mostly straight walking by a few subjects, walking\n"
-            "  turns, sitting on stools and one chair, one lie-down on the floor. Running, stairs, carrying,\n"
+            "- It has seen about {minutes:.1f} minutes of captured motion: mostly straight walking by a few "
+            "subjects, walking\n"
+            "  turns, sitting on stools and one chair, one lie-down on the floor. Running, stairs, "
+            "carrying,\n"
             "  sitting on sofas or beds and lying on furniture are outside its data.\n"
             "{rollout_note}"
             "- The body is the project's own (no SMPL-X); shapes other than the default are untested.\n",
             fmt::arg("task", task_name), fmt::arg("params", model.parameters()), fmt::arg("hidden", hidden),
-            fmt::arg("latent", latent), fmt::arg("data", data_file),
-            fmt::arg("clips", clips), fmt::arg("aug", mirrored), fmt::arg("units", o.rollout ? fmt::format("{} training and {} validation sequences of 100 frames (8 chained primitives each)",
-                                                     r.train_windows, r.validation_windows)
-                                         : fmt::format("{} training and {} validation windows of 10 frames", r.train_windows,
-                                                       r.validation_windows)),
-            fmt::arg("sel", task == im::PrimitiveTask::locomotion ? "windows labelled neither sit, stand_up nor lie"
-                                                                  : "all windows (walking to the seat is part of sitting)"),
-            fmt::arg("stage1", stage1.empty() ? std::string() : "Stage 1 (one primitive at a time):\n\n```sh\n" + stage1 + "```\n\nStage 2 (chained primitives, reference §1.3 rollout fine-tuning):\n\n"),
-            fmt::arg("cmd", cmd), fmt::arg("epochs", o.epochs), fmt::arg("batch", o.batch), fmt::arg("lr", o.lr),
-            fmt::arg("fix", o.lr_constant_epochs), fmt::arg("wtd", o.weight_td), fmt::arg("wp", o.weight_pose),
-            fmt::arg("wk", o.weight_kld), fmt::arg("seed", o.seed), fmt::arg("wall", duration(wall)),
-            fmt::arg("loss", r.epochs.empty() ? 0.0 : r.epochs.back().loss),
+            fmt::arg("latent", latent), fmt::arg("data", data_file), fmt::arg("clips", clips),
+            fmt::arg("aug", mirrored),
+            fmt::arg(
+                "units",
+                o.rollout
+                    ? fmt::format(
+                          "{} training and {} validation sequences of 100 frames (8 chained primitives each)",
+                          r.train_windows, r.validation_windows)
+                    : fmt::format("{} training and {} validation windows of 10 frames", r.train_windows,
+                                  r.validation_windows)),
+            fmt::arg("sel", task == im::PrimitiveTask::locomotion
+                                ? "windows labelled neither sit, stand_up nor lie"
+                                : "all windows (walking to the seat is part of sitting)"),
+            fmt::arg(
+                "stage1",
+                stage1.empty()
+                    ? std::string()
+                    : "Stage 1 (one primitive at a time):\n\n```sh\n" + stage1 +
+                          "```\n\nStage 2 (chained primitives, reference §1.3 rollout fine-tuning):\n\n"),
+            fmt::arg("cmd", cmd), fmt::arg("epochs", o.epochs), fmt::arg("batch", o.batch),
+            fmt::arg("lr", o.lr), fmt::arg("fix", o.lr_constant_epochs), fmt::arg("wtd", o.weight_td),
+            fmt::arg("wp", o.weight_pose), fmt::arg("wk", o.weight_kld), fmt::arg("seed", o.seed),
+            fmt::arg("wall", duration(wall)), fmt::arg("loss", r.epochs.empty() ? 0.0 : r.epochs.back().loss),
             fmt::arg("vrec", r.epochs.empty() ? 0.0 : r.epochs.back().val_rec), fmt::arg("table", table),
-            fmt::arg("rollout_note", o.rollout ? std::string("- Long random rollouts still drift (see the pelvis range above): nothing in the model knows where the floor is.\n")
-                                               : std::string("- No rollout fine-tuning (reference §1.3): long random rollouts drift more than the reference's.\n")),
+            fmt::arg("rollout_note",
+                     o.rollout ? std::string("- Long random rollouts still drift (see the pelvis range "
+                                             "above): nothing in the model knows where the floor is.\n")
+                               : std::string("- No rollout fine-tuning (reference §1.3): long random "
+                                             "rollouts drift more than the reference's.\n")),
             fmt::arg("minutes", (data.seconds(0x3f, false) + data.seconds(0x3f, true)) / 60.0));
         return 0;
     } catch (const std::exception& e) {

@@ -10,8 +10,10 @@
 #include <inhabit/geometry/walkability.hpp>
 #include <inhabit/motion/body.hpp>
 #include <inhabit/motion/bvh.hpp>
+#include <inhabit/motion/locomotion.hpp>
 #include <inhabit/motion/primitives.hpp>
 #include <inhabit/motion/retarget.hpp>
+#include <inhabit/motion/topdown.hpp>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -19,10 +21,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <numbers>
 
 namespace ig = inhabit::geometry;
 
@@ -56,32 +58,47 @@ std::filesystem::path find_bundled(const char* argv0, const char* env_var, const
     return dirs.back() / rel;
 }
 
-/// Random motion from the locomotion primitives, z ~ N(0, I), from the standing body: 8 s to BVH.
-void random_rollout(const std::filesystem::path& model_file, const inhabit::motion::Pose& start,
-                    const std::filesystem::path& bvh)
+/// The default body walks the path with the locomotion policy and the tree search: frames to BVH.
+void walk_path(const std::filesystem::path& primitives_file, const std::filesystem::path& policy_file,
+               const ig::Scene& scene, const ig::SceneNavmeshes& nav, const inhabit::motion::Pose& start,
+               const Eigen::Vector2d& goal, const std::filesystem::path& bvh)
 {
     namespace im = inhabit::motion;
-    if (!std::filesystem::exists(model_file)) {
-        fmt::print("Motion primitives: no trained model at {} (train one with inhabit-primitives, see models/README.md)\n",
-                   model_file.string());
+    for (const auto& f : {primitives_file, policy_file}) {
+        if (!std::filesystem::exists(f)) {
+            fmt::print("Walk: no trained model at {} (see models/README.md)\n", f.string());
+            return;
+        }
+    }
+    im::PrimitiveModel::set_threads(1);
+    const im::Locomotion loco = im::Locomotion::load(primitives_file, policy_file);
+    const im::WalkResult w = loco.walk(nav, {start}, goal, im::SearchOptions{}, 2026);
+    if (w.motion.frames.size() < 2) {
+        fmt::print("Walk: {}\n", w.message);
         return;
     }
-    im::PrimitiveModel::set_threads(0);
-    const auto t0 = std::chrono::steady_clock::now();
-    const im::PrimitiveModel model = im::PrimitiveModel::load(model_file);
-    const im::Motion m = im::rollout(model, {start, start}, 40, 2026);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    double lo = INFINITY, hi = -INFINITY;
-    for (const auto& p : m.frames) {
-        lo = std::min(lo, p.root.z());
-        hi = std::max(hi, p.root.z());
+    const im::BodyModel& body = loco.primitives().body();
+    int feet_on = 0;
+    for (const auto& p : w.motion.frames) {
+        const im::JointTransforms j = body.joints(p);
+        feet_on += nav.tight.is_walkable(j.position[im::index(im::Joint::left_foot)].head<2>()) &&
+                   nav.tight.is_walkable(j.position[im::index(im::Joint::right_foot)].head<2>());
     }
-    const double travelled = (m.frames.back().root - m.frames.front().root).head<2>().norm();
-    im::write_bvh(bvh, im::motion_to_bvh(model.body().skeleton(), m));
-    fmt::print("Motion primitives ({}): 40 random primitives, {} frames ({:.1f} s) in {:.0f} ms; pelvis {:.2f}..{:.2f} m, "
-               "{:.2f} m from the start, foot contact {:.3f}; wrote {}\n",
-               model_file.filename().string(), m.frames.size(), m.duration(), ms, lo, hi, travelled,
-               im::foot_contact_score(model.body().skeleton(), m), bvh.string());
+    im::write_bvh(bvh, im::motion_to_bvh(body.skeleton(), w.motion));
+    const std::filesystem::path svg = std::filesystem::path(bvh).replace_filename("inhabit-demo-topdown.svg");
+    im::write_topdown_svg(svg, {&scene, &nav, w.waypoints, &w.motion, &body.skeleton(),
+                                fmt::format("{}: walk, {:.1f} s", scene.name, w.motion.duration())});
+    fmt::print(
+        "Walk ({} + {}): {} after {} primitives, {} frames ({:.1f} s of motion) in {:.2f} s on one core "
+        "({:.0f}x real time); {:.2f} m from the goal; feet on the tight navmesh in {:.1f} % of frames, foot "
+        "contact {:.3f}; wrote {}\n",
+        primitives_file.filename().string(), policy_file.filename().string(),
+        w.reached ? "reached the goal" : "did NOT reach the goal (" + w.message + ")", w.primitives,
+        w.motion.frames.size(), w.motion.duration(), w.seconds,
+        w.motion.duration() / std::max(w.seconds, 1e-9), w.final_distance,
+        100.0 * feet_on / static_cast<double>(w.motion.frames.size()),
+        im::foot_contact_score(body.skeleton(), w.motion), bvh.string());
+    fmt::print("  top-down plot: {}\n", svg.string());
 }
 
 /// $INHABIT_CACHE_DIR, then $XDG_CACHE_HOME/inhabit, then ~/.cache/inhabit, then the temp folder.
@@ -105,7 +122,8 @@ struct ObjectSdf {
     ig::SdfGrid grid;
 };
 
-std::vector<ObjectSdf> build_sdfs(const ig::Scene& scene, const std::filesystem::path& cache_dir, int resolution)
+std::vector<ObjectSdf> build_sdfs(const ig::Scene& scene, const std::filesystem::path& cache_dir,
+                                  int resolution)
 {
     std::vector<ObjectSdf> out;
     ig::SdfCache cache(cache_dir / "sdf");
@@ -126,8 +144,8 @@ std::vector<ObjectSdf> build_sdfs(const ig::Scene& scene, const std::filesystem:
         const ig::AABB b = o.mesh.bounds();
         const Eigen::Vector3f above(static_cast<float>(b.center().x()), static_cast<float>(b.center().y()),
                                     static_cast<float>(b.max.z() + 0.3));
-        fmt::print("  {:14} {:3}x{:3}x{:3} voxels of {:4.1f} mm, {:22} in {:7.1f} ms", o.id, s.dims.x(), s.dims.y(),
-                   s.dims.z(), 1000.0 * s.spacing, ig::to_string(r.status), 1000.0 * r.seconds);
+        fmt::print("  {:14} {:3}x{:3}x{:3} voxels of {:4.1f} mm, {:22} in {:7.1f} ms", o.id, s.dims.x(),
+                   s.dims.y(), s.dims.z(), 1000.0 * s.spacing, ig::to_string(r.status), 1000.0 * r.seconds);
         if (r.status != ig::SdfCacheStatus::loaded) {
             fmt::print(" (band {:.1f}%, {} part(s))",
                        100.0 * static_cast<double>(r.stats.exact_voxels) / static_cast<double>(s.size()),
@@ -145,16 +163,14 @@ std::vector<ObjectSdf> build_sdfs(const ig::Scene& scene, const std::filesystem:
 
 /// The default body standing at `at`, facing `facing`, arms relaxed; checked against the object
 /// SDFs and written (scene + body mesh + markers as small spheres) to `file`, its pose to a .bvh.
-inhabit::motion::Pose pose_body(const ig::Scene& scene, const std::vector<ObjectSdf>& sdfs, const Eigen::Vector2d& at,
-                                const Eigen::Vector2d& facing, const std::filesystem::path& file)
+inhabit::motion::Pose pose_body(const ig::Scene& scene, const std::vector<ObjectSdf>& sdfs,
+                                const Eigen::Vector2d& at, const Eigen::Vector2d& facing,
+                                const std::filesystem::path& file)
 {
     namespace im = inhabit::motion;
     const im::BodyModel body;
-    im::Pose pose = im::Pose::rest(body.skeleton(), at.x(), at.y());
     const double yaw = std::atan2(facing.y(), facing.x()) - 0.5 * std::numbers::pi; // rest faces +y
-    pose.local[0] = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
-    pose.local[im::index(im::Joint::left_shoulder)] = Eigen::AngleAxisd(-1.25, Eigen::Vector3d::UnitY());
-    pose.local[im::index(im::Joint::right_shoulder)] = Eigen::AngleAxisd(1.25, Eigen::Vector3d::UnitY());
+    const im::Pose pose = im::standing_pose(body.skeleton(), at.x(), at.y(), yaw);
     const im::JointTransforms joints = body.joints(pose);
     const ig::TriangleMesh mesh = body.posed_mesh(joints);
     const im::Markers markers = body.markers(joints);
@@ -181,10 +197,11 @@ inhabit::motion::Pose pose_body(const ig::Scene& scene, const std::vector<Object
     im::write_bvh(bvh, im::motion_to_bvh(body.skeleton(), still));
 
     Eigen::Matrix3Xf vertices = body.vertices(joints).cast<float>();
-    fmt::print("Body: {:.2f} m, {} vertices, {} triangles, {} markers, standing at ({:.2f}, {:.2f}); lowest skin "
-               "point z = {:.3f} m\n",
-               body.skeleton().shape.height, mesh.vertices.size(), mesh.faces.size(), im::kNumMarkers, at.x(), at.y(),
-               vertices.row(2).minCoeff());
+    fmt::print(
+        "Body: {:.2f} m, {} vertices, {} triangles, {} markers, standing at ({:.2f}, {:.2f}); lowest skin "
+        "point z = {:.3f} m\n",
+        body.skeleton().shape.height, mesh.vertices.size(), mesh.faces.size(), im::kNumMarkers, at.x(),
+        at.y(), vertices.row(2).minCoeff());
     for (const auto& o : sdfs) {
         bool near = false;
         for (Eigen::Index c = 0; c < vertices.cols() && !near; ++c) {
@@ -197,7 +214,8 @@ inhabit::motion::Pose pose_body(const ig::Scene& scene, const std::vector<Object
         Eigen::VectorXf d(vertices.cols());
         o.grid.sample(vertices, d);
         const ig::Penetration p = o.grid.penetration(vertices);
-        fmt::print("  {:14} nearest skin point {:.2f} m away, {} vertices inside\n", o.id, d.minCoeff(), p.penetrating);
+        fmt::print("  {:14} nearest skin point {:.2f} m away, {} vertices inside\n", o.id, d.minCoeff(),
+                   p.penetrating);
     }
     fmt::print("  wrote {} (scene, body, markers) and {} (the pose)\n", file.string(), bvh.string());
     return pose;
@@ -270,7 +288,9 @@ int run(const std::filesystem::path& scene_file, double loose_radius, double tig
 
     const std::vector<ObjectSdf> sdfs = build_sdfs(scene, cache_dir, sdf_resolution);
     const inhabit::motion::Pose standing = pose_body(scene, sdfs, path.waypoints.front(), fwd, body_file);
-    random_rollout(model_file, standing, std::filesystem::path(body_file).replace_filename("inhabit-demo-rollout.bvh"));
+    walk_path(model_file, std::filesystem::path(model_file).replace_filename("policy_locomotion.pt"), scene,
+              nav, standing, goal,
+              std::filesystem::path(body_file).replace_filename("inhabit-demo-walk.bvh"));
     return off_mesh == 0 ? 0 : 1;
 }
 
@@ -281,7 +301,8 @@ int main(int argc, char** argv)
     CLI::App app{"Inhabit demo: runs the pipeline on the bundled demo scene and prints what it did"};
     double loose = 0.2, tight = 0.05;
     std::string scene =
-        find_bundled(argv[0], "INHABIT_DATA_DIR", "data", INHABIT_SOURCE_DATA_DIR, "scenes/living_room.json").string();
+        find_bundled(argv[0], "INHABIT_DATA_DIR", "data", INHABIT_SOURCE_DATA_DIR, "scenes/living_room.json")
+            .string();
     app.add_option("--scene", scene, "scene manifest (JSON); its folder is the scene root")
         ->capture_default_str();
     app.add_option("--loose-radius", loose, "agent radius of the path-finding navmesh [m]")
@@ -290,15 +311,18 @@ int main(int argc, char** argv)
         ->check(CLI::Range(0.0, 1.0));
     std::string cache = default_cache_dir().string();
     int sdf_resolution = 128;
-    app.add_option("--cache-dir", cache, "where SDFs and other derived data are cached")->capture_default_str();
+    app.add_option("--cache-dir", cache, "where SDFs and other derived data are cached")
+        ->capture_default_str();
     app.add_option("--sdf-resolution", sdf_resolution, "SDF samples along an object's longest axis")
         ->check(CLI::Range(8, 512))
         ->capture_default_str();
     std::string body_file = "inhabit-demo-body.glb";
-    app.add_option("--body-out", body_file, "where to write the posed body with the scene (.glb, .gltf, .ply, .obj)")
+    app.add_option("--body-out", body_file,
+                   "where to write the posed body with the scene (.glb, .gltf, .ply, .obj)")
         ->capture_default_str();
-    std::string model =
-        find_bundled(argv[0], "INHABIT_MODELS_DIR", "models", INHABIT_SOURCE_MODELS_DIR, "primitives_locomotion.pt").string();
+    std::string model = find_bundled(argv[0], "INHABIT_MODELS_DIR", "models", INHABIT_SOURCE_MODELS_DIR,
+                                     "primitives_locomotion.pt")
+                            .string();
     app.add_option("--model", model, "locomotion primitive weights")->capture_default_str();
     CLI11_PARSE(app, argc, argv);
     try {

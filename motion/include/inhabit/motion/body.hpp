@@ -43,7 +43,10 @@ public:
     int marker_joint(int marker) const { return marker_joint_[static_cast<std::size_t>(marker)]; }
     int marker_vertex(int marker) const { return marker_vertex_[static_cast<std::size_t>(marker)]; }
     /// Where the marker sits relative to its joint, in the rest pose's axes.
-    const Eigen::Vector3d& marker_offset(int marker) const { return marker_offset_[static_cast<std::size_t>(marker)]; }
+    const Eigen::Vector3d& marker_offset(int marker) const
+    {
+        return marker_offset_[static_cast<std::size_t>(marker)];
+    }
     /// The joint whose rotation moves most of each vertex.
     int vertex_joint(std::size_t v) const { return skin_[v].joint[0]; }
 

@@ -20,7 +20,7 @@ struct BvhJoint {
     int parent = -1;
     Eigen::Vector3d offset = Eigen::Vector3d::Zero();
     std::vector<Channel> channels;
-    int first_channel = 0;             // column of its first channel in a frame
+    int first_channel = 0; // column of its first channel in a frame
     bool has_end_site = false;
     Eigen::Vector3d end_site = Eigen::Vector3d::Zero();
 };

@@ -34,33 +34,39 @@ std::uint32_t parse_label(std::string_view name);
 std::uint32_t parse_labels(std::string_view list);
 
 struct ClipInfo {
-    std::string file;         // relative to the mocap folder
-    std::string variant;      // empty for the clip as captured; "mirrored", "speed 0.90", … for augmented copies
+    std::string file;    // relative to the mocap folder
+    std::string variant; // empty for the clip as captured; "mirrored", "speed 0.90", … for augmented copies
     int subject = 0;
     std::uint32_t category = 0; // the index's primary category (one bit)
     std::uint32_t tags = 0;     // all labels the index gives the clip
     std::string mapping;        // retarget table used
     int frames = 0;             // at the dataset's frame rate
     bool validation = false;
-    double foot_contact = 0.0;  // reference §8 score of the retargeted clip
+    double foot_contact = 0.0; // reference §8 score of the retargeted clip
     double mean_floor_shift = 0.0;
 };
 
 struct WindowSet {
-    int length = 0;                      // frames per window (10 or 100)
+    int length = 0; // frames per window (10 or 100)
     struct Window {
         int clip = 0;
-        int start = 0;                   // first frame in the clip (dataset frame rate)
+        int start = 0; // first frame in the clip (dataset frame rate)
         std::uint32_t labels = 0;
         bool validation = false;
-        BodyFrame frame;                 // canonical frame of the first frame (world)
+        BodyFrame frame; // canonical frame of the first frame (world)
     };
     std::vector<Window> windows;
     // Per window, per frame, in the window's canonical frame; float32, row-major:
-    std::vector<float> markers;          // [windows][length][67][3]
-    std::vector<float> joints;           // [windows][length][22][3]
-    std::vector<float> poses;            // [windows][length][kPoseFeatures]: root, 6D local rotations
+    std::vector<float> markers; // [windows][length][67][3]
+    std::vector<float> joints;  // [windows][length][22][3]
+    std::vector<float> poses;   // [windows][length][kPoseFeatures]: root, 6D local rotations
     std::size_t size() const { return windows.size(); }
+    /// Frame `frame` of window `window` in the window's canonical frame, and in the world (floor at z = 0).
+    Pose local_pose(std::size_t window, int frame) const;
+    Pose world_pose(std::size_t window, int frame) const
+    {
+        return windows[window].frame.to_world(local_pose(window, frame));
+    }
 };
 
 struct MocapDataset {
@@ -81,9 +87,9 @@ struct DatasetOptions {
     BodyShape body;
     double fps = 40.0;
     std::vector<int> validation_subjects = {8, 13};
-    int primitive_stride = 10;           // frames between primitive windows (10: non-overlapping, as the reference)
-    bool mirror = false;                 // add each clip's left-right mirror image
-    std::vector<double> speeds = {1.0};  // playback speed factors; 1.0 is the clip itself
+    int primitive_stride = 10; // frames between primitive windows (10: non-overlapping, as the reference)
+    bool mirror = false;       // add each clip's left-right mirror image
+    std::vector<double> speeds = {1.0}; // playback speed factors; 1.0 is the clip itself
     RetargetOptions retarget;
 };
 

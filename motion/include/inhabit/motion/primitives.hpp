@@ -56,8 +56,8 @@ public:
     /// Decodes B primitives in one call. `seed_markers`: B × (S·201), S = seed_frames ∈ {1, 2};
     /// `seed_pose`: B × 135, the last seed frame's pose features; `z`: B × latent. Everything in
     /// the canonical frame of the first seed frame; T = 10 − S generated frames.
-    void decode(const RowMatrixf& seed_markers, int seed_frames, const RowMatrixf& seed_pose, const RowMatrixf& z,
-                Output& out) const;
+    void decode(const RowMatrixf& seed_markers, int seed_frames, const RowMatrixf& seed_pose,
+                const RowMatrixf& z, Output& out) const;
 
     struct Impl; // opaque: libtorch stays out of this header
 
@@ -78,10 +78,10 @@ struct TrainOptions {
     double weight_kld = 1.0;     // robust KL (reference)
     int threads = 0;             // 0: all hardware threads
     std::uint64_t seed = 1;
-    int save_every = 10;                  // epochs between checkpoints
-    std::filesystem::path checkpoint;     // empty: no checkpoints
-    bool resume = false;                  // continue from `checkpoint` if it exists
-    int max_steps_per_epoch = 0;          // 0: all batches (tests use a few)
+    int save_every = 10;              // epochs between checkpoints
+    std::filesystem::path checkpoint; // empty: no checkpoints
+    bool resume = false;              // continue from `checkpoint` if it exists
+    int max_steps_per_epoch = 0;      // 0: all batches (tests use a few)
     /// Stage 2 (reference §1.3): fine-tune on the 100-frame sequences, chaining `rollout_primitives`
     /// primitives, each seeded with the previous one's last two generated frames (detached) in
     /// their own canonical frame, against the true motion re-expressed in that frame.
@@ -92,7 +92,7 @@ struct TrainOptions {
 struct EpochReport {
     int epoch = 0, epochs = 0;
     double loss = 0, rec = 0, td = 0, pose = 0, kld = 0; // training means
-    double val_rec = 0;        // validation marker L1 (posterior mean z)
+    double val_rec = 0;                                  // validation marker L1 (posterior mean z)
     double samples_per_second = 0;
     double eta_seconds = 0;
 };
@@ -115,12 +115,13 @@ TrainReport train_primitives(PrimitiveModel& model, const MocapDataset& data, co
 
 struct EvalReport {
     std::size_t windows = 0;
-    double reconstruction = 0;  // mean marker distance [m], one primitive, posterior mean z
-    double rollout = 0;         // the same over 8 chained primitives fed their own output
-    double foot_contact = 0;    // reference §8, random rollouts
-    double foot_skating = 0;    // [m/s] mean horizontal speed of the lowest foot joint when it is within 5 cm of the floor
+    double reconstruction = 0; // mean marker distance [m], one primitive, posterior mean z
+    double rollout = 0;        // the same over 8 chained primitives fed their own output
+    double foot_contact = 0;   // reference §8, random rollouts
+    double foot_skating =
+        0; // [m/s] mean horizontal speed of the lowest foot joint when it is within 5 cm of the floor
     double pelvis_min = 0, pelvis_max = 0; // [m] pelvis height over the random rollouts
-    double diversity = 0;       // [m] mean pairwise marker distance of rollouts from one seed
+    double diversity = 0;                  // [m] mean pairwise marker distance of rollouts from one seed
     int random_primitives = 0;
 };
 
@@ -131,6 +132,7 @@ EvalReport evaluate_primitives(const PrimitiveModel& model, const MocapDataset& 
 
 /// Chains `primitives` primitives from a world-space seed (1 or 2 frames) with z ~ N(0, I);
 /// returns the seed followed by the generated frames, world space, 40 fps.
-Motion rollout(const PrimitiveModel& model, const std::vector<Pose>& seed, int primitives, std::uint64_t rng_seed);
+Motion rollout(const PrimitiveModel& model, const std::vector<Pose>& seed, int primitives,
+               std::uint64_t rng_seed);
 
 } // namespace inhabit::motion

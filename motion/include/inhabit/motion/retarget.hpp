@@ -50,8 +50,8 @@ struct RetargetOptions {
 };
 
 struct RetargetResult {
-    Motion motion;             // at the file's frame rate
-    double scale = 1.0;        // root translation: file units → canonical metres
+    Motion motion;                 // at the file's frame rate
+    double scale = 1.0;            // root translation: file units → canonical metres
     double mean_floor_shift = 0.0; // [m] mean vertical correction applied
 };
 

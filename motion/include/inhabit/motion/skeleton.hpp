@@ -13,12 +13,34 @@
 namespace inhabit::motion {
 
 enum class Joint : int {
-    pelvis, left_hip, right_hip, spine1, left_knee, right_knee, spine2, left_ankle, right_ankle, spine3,
-    left_foot, right_foot, neck, left_collar, right_collar, head, left_shoulder, right_shoulder,
-    left_elbow, right_elbow, left_wrist, right_wrist,
+    pelvis,
+    left_hip,
+    right_hip,
+    spine1,
+    left_knee,
+    right_knee,
+    spine2,
+    left_ankle,
+    right_ankle,
+    spine3,
+    left_foot,
+    right_foot,
+    neck,
+    left_collar,
+    right_collar,
+    head,
+    left_shoulder,
+    right_shoulder,
+    left_elbow,
+    right_elbow,
+    left_wrist,
+    right_wrist,
 };
 inline constexpr int kNumJoints = 22;
-constexpr int index(Joint j) { return static_cast<int>(j); }
+constexpr int index(Joint j)
+{
+    return static_cast<int>(j);
+}
 
 std::string_view joint_name(int joint);
 /// Parent of each joint (−1 for the pelvis); parents come before children.
@@ -41,8 +63,9 @@ void validate(const BodyShape& shape);
 
 struct Skeleton {
     BodyShape shape;
-    std::array<Eigen::Vector3d, kNumJoints> rest;   // rest-pose joint positions, world [m], floor z = 0
-    std::array<Eigen::Vector3d, kNumJoints> offset; // rest - rest of the parent (the pelvis: its rest position)
+    std::array<Eigen::Vector3d, kNumJoints> rest; // rest-pose joint positions, world [m], floor z = 0
+    std::array<Eigen::Vector3d, kNumJoints>
+        offset; // rest - rest of the parent (the pelvis: its rest position)
 
     static Skeleton from_shape(const BodyShape& shape);
     double bone_length(int joint) const { return offset[static_cast<std::size_t>(joint)].norm(); }
@@ -105,7 +128,10 @@ struct BodyFrame {
     static BodyFrame from_joints(const Eigen::Vector3d& pelvis, const Eigen::Vector3d& left_hip,
                                  const Eigen::Vector3d& right_hip);
     static BodyFrame from_joints(const JointTransforms& j);
-    Eigen::Vector3d to_local(const Eigen::Vector3d& world) const { return rotation.transpose() * (world - origin); }
+    Eigen::Vector3d to_local(const Eigen::Vector3d& world) const
+    {
+        return rotation.transpose() * (world - origin);
+    }
     Eigen::Vector3d to_world(const Eigen::Vector3d& local) const { return rotation * local + origin; }
     /// A pose re-expressed in this frame (its root rotation and position), and back.
     Pose to_local(const Pose& world) const;

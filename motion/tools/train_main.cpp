@@ -1,0 +1,165 @@
+// inhabit-train: trains the scene-aware policies with PPO.
+//   inhabit-train locomotion --primitives models/primitives_locomotion.pt --data build/data/mocap_train.inhds
+//                            [--no-map] [--iterations N] [--resume]
+#include <inhabit/motion/error.hpp>
+#include <inhabit/motion/locomotion.hpp>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <numeric>
+#include <random>
+
+#include "tool_util.hpp"
+
+namespace im = inhabit::motion;
+namespace fs = std::filesystem;
+
+namespace {
+
+using inhabit::tools::duration;
+
+// Start poses: first frames of training-subject locomotion windows.
+std::vector<im::Pose> start_poses(const fs::path& data_file, std::size_t count, std::uint64_t seed)
+{
+    const im::MocapDataset data = im::read_dataset(data_file);
+    std::vector<std::size_t> ids = im::task_windows(data, im::PrimitiveTask::locomotion, false);
+    std::mt19937_64 rng(seed);
+    std::shuffle(ids.begin(), ids.end(), rng);
+    ids.resize(std::min(ids.size(), count));
+    std::vector<im::Pose> out;
+    for (const std::size_t w : ids) {
+        out.push_back(data.primitives.world_pose(w, 0));
+    }
+    return out;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    CLI::App app{"Train Inhabit's scene-aware policies (PPO)"};
+    app.require_subcommand(1);
+    auto* loco = app.add_subcommand(
+        "locomotion", "the walkability-map locomotion policy (or --no-map: the GAMMA baseline)");
+    std::string primitives_file = "models/primitives_locomotion.pt", data_file, out_dir = "models",
+                asset_folder;
+    bool no_map = false;
+    int hidden = 256;
+    im::LocomotionTrainOptions o;
+    im::SceneSetOptions scenes;
+    loco->add_option("--primitives", primitives_file, "motion primitive model")->capture_default_str();
+    loco->add_option("--data", data_file,
+                     "dataset (inhabit-dataset) whose walking poses start the episodes; "
+                     "without it episodes start standing");
+    loco->add_option("--out", out_dir, "folder for the weights, the training curve and the checkpoint")
+        ->capture_default_str();
+    loco->add_flag("--no-map", no_map, "train without the walkability map (the paper's GAMMA baseline)");
+    loco->add_option("--iterations", o.iterations, "PPO iterations")
+        ->check(CLI::Range(1, 1000000))
+        ->capture_default_str();
+    loco->add_option("--agents", o.agents, "episodes per iteration")
+        ->check(CLI::Range(1, 4096))
+        ->capture_default_str();
+    loco->add_option("--steps", o.max_steps, "primitives per episode")
+        ->check(CLI::Range(1, 200))
+        ->capture_default_str();
+    loco->add_option("--hidden", hidden, "policy width")->check(CLI::Range(16, 2048))->capture_default_str();
+    loco->add_option("--lr", o.ppo.lr, "AdamW learning rate")->capture_default_str();
+    loco->add_option("--kl-prior", o.ppo.kl_prior_weight, "weight of the KL to the primitive prior")
+        ->capture_default_str();
+    loco->add_option("--w-distance", o.weights.distance, "weight of the goal-distance reward")
+        ->capture_default_str();
+    loco->add_option("--w-success", o.weights.success, "weight of the success reward")->capture_default_str();
+    loco->add_option("--w-progress", o.weights.progress, "weight of the progress shaping [1/m]")
+        ->capture_default_str();
+    loco->add_option("--gamma", o.gamma, "discount")->capture_default_str();
+    loco->add_flag("--bootstrap", o.bootstrap_truncated,
+                   "bootstrap episodes cut at --steps with the critic's value");
+    loco->add_option("--scenes", scenes.scenes, "procedural training rooms")->capture_default_str();
+    loco->add_option("--assets", asset_folder, "real furniture (folder with INDEX.tsv) mixed into the rooms");
+    loco->add_option("--seed", o.seed, "random seed")->capture_default_str();
+    loco->add_option("--threads", o.threads, "CPU threads")->capture_default_str();
+    loco->add_option("--save-every", o.save_every, "iterations between checkpoints")->capture_default_str();
+    loco->add_flag("--resume", o.resume, "continue from the checkpoint in --out");
+    CLI11_PARSE(app, argc, argv);
+
+    try {
+        const std::string name = no_map ? "policy_locomotion_nomap" : "policy_locomotion";
+        fs::create_directories(out_dir);
+        const fs::path out = fs::path(out_dir) / (name + ".pt");
+        const fs::path curve = fs::path(out_dir) / (name + ".train.tsv");
+        o.checkpoint = fs::path(out_dir) / (name + ".ckpt");
+        const im::PrimitiveModel primitives = im::PrimitiveModel::load(primitives_file);
+        if (!data_file.empty()) {
+            o.start_poses = start_poses(data_file, 4000, o.seed);
+            fmt::print("{} start poses from {}\n", o.start_poses.size(), data_file);
+        }
+        if (!asset_folder.empty()) {
+            scenes.room.asset_folder = asset_folder;
+        }
+        const auto t0 = std::chrono::steady_clock::now();
+        const std::vector<im::TrainingScene> rooms = im::make_training_scenes(scenes);
+        std::size_t legs = 0;
+        for (const auto& r : rooms) {
+            legs += r.legs.size();
+        }
+        fmt::print("{} training rooms, {} path legs ({:.1f} s)\n", rooms.size(), legs,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        im::GaussianPolicy policy(im::locomotion_policy_config(!no_map, primitives.latent_dim(), hidden),
+                                  o.seed);
+        fmt::print("policy {}: {} parameters\n", policy.config().task, policy.parameters());
+        std::ofstream tsv(curve, o.resume ? std::ios::app : std::ios::trunc);
+        if (!o.resume) {
+            tsv << "iteration\tmean_reward\tmean_return\tsuccess\tmin_distance\tsteps\tapprox_kl\tkl_"
+                   "prior\tvalue_loss\n";
+        }
+        std::vector<double> window;
+        double best = std::numeric_limits<double>::max();
+        int best_iteration = 0;
+        const im::LocomotionTrainReport report =
+            im::train_locomotion(policy, primitives, rooms, o, [&](const im::LocomotionIteration& r) {
+                fmt::print("iter {:5}/{}  reward {:6.3f}  return {:7.2f}  success {:5.1f}%  min dist {:5.2f} "
+                           "m  steps {:4.1f}  "
+                           "kl {:.4f}  {:5.0f} prim/s  ETA {}  [floor {:.2f} skate {:.2f} prior {:.2f} pene "
+                           "{:.2f} dist {:.2f} "
+                           "face {:.2f}]\n",
+                           r.iteration, r.iterations, r.mean_reward, r.mean_return, 100.0 * r.success_rate,
+                           r.mean_min_distance, r.mean_steps, r.ppo.approx_kl, r.steps_per_second,
+                           duration(r.eta_seconds), r.terms.floor, r.terms.skate, r.terms.prior,
+                           r.terms.penetration, r.terms.distance, r.terms.facing);
+                std::fflush(stdout);
+                tsv << fmt::format("{}\t{:.4f}\t{:.3f}\t{:.4f}\t{:.4f}\t{:.2f}\t{:.5f}\t{:.5f}\t{:.4f}\n",
+                                   r.iteration, r.mean_reward, r.mean_return, r.success_rate,
+                                   r.mean_min_distance, r.mean_steps, r.ppo.approx_kl, r.ppo.kl_prior,
+                                   r.ppo.value_loss);
+                tsv.flush();
+                // Keep the policy of the best 20-iteration mean goal distance: PPO's return is noisy.
+                window.push_back(r.mean_min_distance);
+                if (window.size() > 20) {
+                    window.erase(window.begin());
+                }
+                const double mean =
+                    std::accumulate(window.begin(), window.end(), 0.0) / static_cast<double>(window.size());
+                if (window.size() == 20 && mean < best) {
+                    best = mean;
+                    best_iteration = r.iteration;
+                    policy.save(out);
+                }
+            });
+        if (best_iteration == 0) {
+            policy.save(out);
+        }
+        fmt::print(
+            "wrote {} (iteration {}, 20-iteration mean goal distance {:.3f} m) after {} ({} iterations)\n",
+            out.string(), best_iteration, best, duration(report.seconds), report.iterations.size());
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "inhabit-train: {}\n", e.what());
+        return 1;
+    }
+    return 0;
+}
