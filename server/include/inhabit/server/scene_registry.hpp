@@ -1,0 +1,67 @@
+#pragma once
+// The server's scenes: requests name a scene by a path relative to the scene root; each scene is
+// loaded and its navmeshes built once, then shared by every request (thread-safe). Nothing
+// outside the root can be named.
+#include <inhabit/geometry/navmesh.hpp>
+#include <inhabit/geometry/scene.hpp>
+#include <inhabit/idl/Service.h>
+
+#include <chrono>
+#include <filesystem>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace inhabit::server {
+
+struct LoadedScene {
+    std::string id;
+    geometry::Scene scene;
+    geometry::SceneNavmeshes navmeshes;
+    double load_seconds = 0;
+    /// What can be done on each object: "sit", "lie" (by category and the interactable flag until
+    /// the geometric affordance finder lands).
+    std::vector<std::string> affordances(const geometry::SceneObject& o) const;
+    const geometry::SceneObject* find(const std::string& object_id) const { return scene.find(object_id); }
+};
+
+struct RegistryOptions {
+    double loose_radius = 0.2, tight_radius = 0.05;
+};
+
+/// A scene, or why not (code + a message a user can act on).
+struct SceneLookup {
+    std::shared_ptr<const LoadedScene> scene;
+    msg::ErrorCode error = msg::NONE;
+    std::string message;
+    bool from_cache = false;
+    bool ok() const { return scene != nullptr; }
+};
+
+class SceneRegistry {
+public:
+    /// Throws std::invalid_argument if the root is not a directory.
+    explicit SceneRegistry(std::filesystem::path root, RegistryOptions options = {});
+
+    /// Loads the scene once (concurrent callers wait for the same load); failures are not
+    /// remembered, so a fixed file can be loaded by the next request.
+    SceneLookup get(const std::string& scene_id);
+    /// Scene ids under the root: manifests (.json) and single-file rooms (.glb, .gltf, .obj, .ply, .fbx).
+    std::vector<std::string> available() const;
+    std::size_t loaded() const;
+    const std::filesystem::path& root() const { return root_; }
+
+private:
+    std::filesystem::path root_;
+    RegistryOptions options_;
+    mutable std::mutex mutex_;
+    std::map<std::string, std::shared_future<std::shared_ptr<const LoadedScene>>> scenes_;
+};
+
+/// The SceneInfo reply for a loaded scene.
+msg::SceneInfo scene_info(const LoadedScene& s, const std::string& request_id, bool from_cache);
+
+} // namespace inhabit::server

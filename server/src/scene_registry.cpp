@@ -1,0 +1,205 @@
+#include <inhabit/geometry/scene_io.hpp>
+#include <inhabit/server/scene_registry.hpp>
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cctype>
+#include <stdexcept>
+#include <system_error>
+#include <variant>
+
+namespace inhabit::server {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::vector<std::string> scene_extensions{".json", ".glb", ".gltf", ".obj", ".ply", ".fbx"};
+
+bool is_scene_file(const fs::path& p)
+{
+    std::string ext = p.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return std::find(scene_extensions.begin(), scene_extensions.end(), ext) != scene_extensions.end();
+}
+
+// The scene's file if `id` names one inside the root; else the reason.
+std::variant<fs::path, SceneLookup> resolve(const fs::path& root, const std::string& id)
+{
+    auto fail = [](msg::ErrorCode c, std::string m) {
+        SceneLookup l;
+        l.error = c;
+        l.message = std::move(m);
+        return l;
+    };
+    if (id.empty()) {
+        return fail(msg::UNKNOWN_SCENE,
+                    "no scene id given: name a scene file relative to the server's scene root");
+    }
+    if (id.size() > msg::MAX_ID_LENGTH) {
+        return fail(msg::BAD_REQUEST,
+                    fmt::format("scene id of {} characters (at most {})", id.size(), msg::MAX_ID_LENGTH));
+    }
+    const fs::path rel(id);
+    if (rel.is_absolute() ||
+        std::any_of(rel.begin(), rel.end(), [](const fs::path& part) { return part == ".."; })) {
+        return fail(
+            msg::SCENE_OUTSIDE_ROOT,
+            fmt::format("scene '{}' is outside the scene root: give a path relative to it without '..'", id));
+    }
+    std::error_code ec;
+    const fs::path file = fs::weakly_canonical(root / rel, ec);
+    const auto [end, _] = std::mismatch(root.begin(), root.end(), file.begin(), file.end());
+    if (ec || end != root.end()) { // a symbolic link may still point out of the root
+        return fail(msg::SCENE_OUTSIDE_ROOT, fmt::format("scene '{}' resolves outside the scene root", id));
+    }
+    if (!fs::is_regular_file(file, ec) || !is_scene_file(file)) {
+        return fail(
+            msg::UNKNOWN_SCENE,
+            fmt::format("no scene '{}' under the scene root (ask for the scene list; manifests are .json)",
+                        id));
+    }
+    return file;
+}
+
+} // namespace
+
+std::vector<std::string> LoadedScene::affordances(const geometry::SceneObject& o) const
+{
+    using geometry::Category;
+    std::vector<std::string> a;
+    if (!o.interactable) {
+        return a;
+    }
+    a.emplace_back("sit");
+    if (o.category == Category::sofa || o.category == Category::bed || o.category == Category::bench) {
+        a.emplace_back("lie");
+    }
+    return a;
+}
+
+SceneRegistry::SceneRegistry(fs::path root, RegistryOptions options) : options_(options)
+{
+    std::error_code ec;
+    root_ = fs::weakly_canonical(root, ec);
+    if (ec || !fs::is_directory(root_)) {
+        throw std::invalid_argument(fmt::format("scene root '{}' is not a directory", root.string()));
+    }
+}
+
+SceneLookup SceneRegistry::get(const std::string& scene_id)
+{
+    auto resolved = resolve(root_, scene_id);
+    if (auto* failure = std::get_if<SceneLookup>(&resolved)) {
+        return std::move(*failure);
+    }
+    const fs::path file = std::get<fs::path>(resolved);
+    const std::string key = fs::relative(file, root_).generic_string();
+    std::shared_future<std::shared_ptr<const LoadedScene>> pending;
+    std::promise<std::shared_ptr<const LoadedScene>> promise;
+    bool load_here = false;
+    {
+        const std::lock_guard lock(mutex_);
+        if (const auto it = scenes_.find(key); it != scenes_.end()) {
+            pending = it->second;
+        } else {
+            pending = promise.get_future().share();
+            scenes_.emplace(key, pending);
+            load_here = true;
+        }
+    }
+    SceneLookup out;
+    if (load_here) {
+        try {
+            const auto t0 = std::chrono::steady_clock::now();
+            auto s = std::make_shared<LoadedScene>();
+            s->id = key;
+            s->scene = file.extension() == ".json" ? geometry::load_manifest(file, root_)
+                                                   : geometry::load_scene_file(file);
+            s->navmeshes =
+                geometry::build_scene_navmeshes(s->scene, options_.loose_radius, options_.tight_radius);
+            if (s->navmeshes.loose.empty()) {
+                throw std::runtime_error("the scene has no walkable floor for the loose navmesh");
+            }
+            s->load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            promise.set_value(s);
+        } catch (...) {
+            promise.set_exception(std::current_exception());
+            const std::lock_guard lock(mutex_);
+            scenes_.erase(key);
+        }
+    } else {
+        out.from_cache = true;
+    }
+    try {
+        out.scene = pending.get();
+    } catch (const std::exception& e) {
+        out.error = msg::BAD_REQUEST;
+        out.message = fmt::format("scene '{}' cannot be loaded: {}", scene_id, e.what());
+        out.from_cache = false;
+    }
+    return out;
+}
+
+std::vector<std::string> SceneRegistry::available() const
+{
+    std::vector<std::string> ids;
+    std::error_code ec;
+    for (auto it = fs::recursive_directory_iterator(root_, ec);
+         !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+        if (it->is_regular_file() && it->path().extension() == ".json") {
+            ids.push_back(fs::relative(it->path(), root_).generic_string());
+        }
+    }
+    std::sort(ids.begin(), ids.end());
+    return ids;
+}
+
+std::size_t SceneRegistry::loaded() const
+{
+    const std::lock_guard lock(mutex_);
+    return scenes_.size();
+}
+
+msg::SceneInfo scene_info(const LoadedScene& s, const std::string& request_id, bool from_cache)
+{
+    msg::SceneInfo info;
+    info.api_version(msg::CURRENT_API);
+    info.request_id(request_id);
+    info.scene_id(s.id);
+    info.ok(true);
+    std::vector<msg::ObjectInfo> objects;
+    for (const auto& o : s.scene.objects) {
+        msg::ObjectInfo oi;
+        oi.id(o.id);
+        oi.category(std::string(geometry::to_string(o.category)));
+        oi.interactable(o.interactable);
+        oi.affordances(s.affordances(o));
+        const geometry::AABB b = o.mesh.bounds();
+        oi.bounds_min().x(b.min.x());
+        oi.bounds_min().y(b.min.y());
+        oi.bounds_min().z(b.min.z());
+        oi.bounds_max().x(b.max.x());
+        oi.bounds_max().y(b.max.y());
+        oi.bounds_max().z(b.max.z());
+        objects.push_back(std::move(oi));
+    }
+    info.objects(std::move(objects));
+    auto stats = [](const geometry::Navmesh& n) {
+        msg::NavmeshStats st;
+        st.agent_radius(n.config().agent_radius);
+        st.triangles(static_cast<std::uint32_t>(n.triangles().size()));
+        st.components(static_cast<std::uint32_t>(n.num_components()));
+        st.area(n.area());
+        return st;
+    };
+    info.loose(stats(s.navmeshes.loose));
+    info.tight(stats(s.navmeshes.tight));
+    info.load_seconds(s.load_seconds);
+    info.from_cache(from_cache);
+    return info;
+}
+
+} // namespace inhabit::server

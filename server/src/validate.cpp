@@ -1,0 +1,191 @@
+#include <inhabit/geometry/path.hpp>
+#include <inhabit/motion/error.hpp>
+#include <inhabit/motion/skeleton.hpp>
+#include <inhabit/server/validate.hpp>
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace inhabit::server {
+
+namespace {
+
+Rejection bad(std::string m)
+{
+    return {msg::BAD_REQUEST, std::move(m), std::nullopt};
+}
+
+bool finite(const msg::Vec2& v)
+{
+    return std::isfinite(v.x()) && std::isfinite(v.y());
+}
+
+std::string task_name(msg::TaskKind k)
+{
+    switch (k) {
+    case msg::WALK_TO:
+        return "walk_to";
+    case msg::SIT_ON:
+        return "sit_on";
+    case msg::LIE_ON:
+        return "lie_on";
+    case msg::STAND_UP:
+        return "stand_up";
+    case msg::WAIT:
+        return "wait";
+    }
+    return fmt::format("task kind {}", static_cast<int>(k));
+}
+
+std::string object_list(const geometry::Scene& s)
+{
+    std::string out;
+    for (const auto& o : s.objects) {
+        out += (out.empty() ? "" : ", ") + o.id;
+    }
+    return out.empty() ? "none" : out;
+}
+
+} // namespace
+
+std::optional<Rejection> validate_request(const msg::SynthesisRequest& r, const RequestLimits& lim)
+{
+    if (r.api_version() != msg::CURRENT_API) {
+        return bad(fmt::format("api_version {}: this server speaks version {}; update the client",
+                               r.api_version(), msg::CURRENT_API));
+    }
+    for (const auto& [what, id] : {std::pair{"request_id", &r.request_id()},
+                                   {"client_id", &r.client_id()},
+                                   {"character_id", &r.character().character_id()}}) {
+        if (id->size() > msg::MAX_ID_LENGTH) {
+            return bad(fmt::format("{} of {} characters (at most {})", what, id->size(), msg::MAX_ID_LENGTH));
+        }
+    }
+    if (r.request_id().empty()) {
+        return bad("request_id is empty: give every request an id to follow its status and frames");
+    }
+    if (r.tasks().empty()) {
+        return bad(
+            "the task list is empty: give at least one task (walk_to, sit_on, lie_on, stand_up, wait)");
+    }
+    if (r.tasks().size() > msg::MAX_TASKS) {
+        return bad(fmt::format("{} tasks; at most {} per request", r.tasks().size(), msg::MAX_TASKS));
+    }
+    const auto& c = r.character();
+    try {
+        motion::validate(motion::BodyShape{c.height(), c.build()});
+    } catch (const motion::MotionError& e) {
+        return bad(fmt::format("character: {}", e.what()));
+    }
+    if (!finite(c.start()) || !std::isfinite(c.heading())) {
+        return bad("character: the start position or heading is NaN or infinite");
+    }
+    const auto& b = r.budget();
+    if (b.root_samples() > lim.max_root_samples || b.children() > lim.max_children ||
+        b.keep() > lim.max_keep || b.max_primitives() > lim.max_primitives) {
+        return bad(fmt::format(
+            "search budget {} / {} × {}, {} primitives exceeds this server's limits {} / {} × {}, {}",
+            b.root_samples(), b.children(), b.keep(), b.max_primitives(), lim.max_root_samples,
+            lim.max_children, lim.max_keep, lim.max_primitives));
+    }
+    for (std::size_t i = 0; i < r.tasks().size(); ++i) {
+        const msg::Task& t = r.tasks()[i];
+        const std::string where = fmt::format("task {} ({})", i, task_name(t.kind()));
+        switch (t.kind()) {
+        case msg::WALK_TO:
+            if (t.object_id().empty() && !finite(t.point())) {
+                return bad(where + ": the point is NaN or infinite");
+            }
+            break;
+        case msg::SIT_ON:
+        case msg::LIE_ON:
+            if (t.object_id().empty()) {
+                return bad(where + ": name the object (its id in the scene info)");
+            }
+            break;
+        case msg::STAND_UP:
+            break;
+        case msg::WAIT:
+            if (!std::isfinite(t.seconds()) || t.seconds() <= 0.0 || t.seconds() > lim.max_wait_seconds) {
+                return bad(
+                    fmt::format("{}: {} s; give 0 < seconds ≤ {}", where, t.seconds(), lim.max_wait_seconds));
+            }
+            break;
+        default:
+            return bad(fmt::format("task {}: unknown task kind {}", i, static_cast<int>(t.kind())));
+        }
+        if (t.object_id().size() > msg::MAX_ID_LENGTH) {
+            return bad(where + ": object id too long");
+        }
+    }
+    return std::nullopt;
+}
+
+std::optional<Rejection> validate_in_scene(const msg::SynthesisRequest& r, const LoadedScene& s,
+                                           const RequestLimits& lim)
+{
+    const Eigen::Vector2d start(r.character().start().x(), r.character().start().y());
+    const geometry::MeshPoint on = s.navmeshes.loose.closest_point(start);
+    if ((on.point - start).norm() > lim.max_start_snap) {
+        return bad(fmt::format(
+            "the start ({:.2f}, {:.2f}) is not on the walkable floor of '{}'; the closest walkable point "
+            "is ({:.2f}, {:.2f})",
+            start.x(), start.y(), s.id, on.point.x(), on.point.y()));
+    }
+    geometry::PathQuery query(s.navmeshes.loose);
+    Eigen::Vector2d at = start;
+    for (std::size_t i = 0; i < r.tasks().size(); ++i) {
+        const msg::Task& t = r.tasks()[i];
+        const std::string where = fmt::format("task {} ({})", i, task_name(t.kind()));
+        if (!t.object_id().empty()) {
+            const geometry::SceneObject* o = s.find(t.object_id());
+            if (o == nullptr) {
+                return Rejection{msg::UNKNOWN_OBJECT,
+                                 fmt::format("{}: no object '{}' in scene '{}' (objects: {})", where,
+                                             t.object_id(), s.id, object_list(s.scene)),
+                                 std::nullopt};
+            }
+            const auto aff = s.affordances(*o);
+            const char* need = t.kind() == msg::SIT_ON ? "sit" : t.kind() == msg::LIE_ON ? "lie" : nullptr;
+            if (need != nullptr && std::find(aff.begin(), aff.end(), need) == aff.end()) {
+                return Rejection{msg::NOT_AFFORDED,
+                                 fmt::format("{}: '{}' ({}) cannot be {} on", where, o->id,
+                                             geometry::to_string(o->category),
+                                             t.kind() == msg::SIT_ON ? "sat" : "lain"),
+                                 std::nullopt};
+            }
+        } else if (t.kind() == msg::WALK_TO) {
+            const Eigen::Vector2d goal(t.point().x(), t.point().y());
+            const geometry::PathResult p = query.find(at, goal);
+            if (p.status == geometry::PathStatus::unreachable) {
+                return Rejection{msg::UNREACHABLE, fmt::format("{}: {}", where, p.message),
+                                 p.closest_reachable};
+            }
+            if (!p.found()) {
+                return Rejection{msg::UNREACHABLE, fmt::format("{}: {}", where, p.message), std::nullopt};
+            }
+            at = p.goal;
+        }
+    }
+    return std::nullopt;
+}
+
+msg::Status failed_status(const msg::SynthesisRequest& r, const Rejection& why)
+{
+    msg::Status s;
+    s.api_version(msg::CURRENT_API);
+    s.request_id(r.request_id());
+    s.client_id(r.client_id());
+    s.state(msg::FAILED);
+    s.error(why.code);
+    s.message(why.message);
+    if (why.closest_reachable) {
+        s.closest_reachable().x(why.closest_reachable->x());
+        s.closest_reachable().y(why.closest_reachable->y());
+    }
+    return s;
+}
+
+} // namespace inhabit::server
