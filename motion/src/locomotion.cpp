@@ -298,6 +298,7 @@ namespace {
 
 struct Node {
     int parent = -1;
+    int depth = 0;
     std::vector<Pose> frames; // generated, world
     std::vector<Pose> seed;   // the next seed (world)
     int waypoint = 1;
@@ -325,7 +326,7 @@ void check_seed(const std::vector<Pose>& seed)
 
 WalkResult Locomotion::follow(const geometry::Navmesh& tight, const std::vector<Pose>& seed,
                               const std::vector<Eigen::Vector2d>& waypoints_xy, const SearchOptions& o,
-                              std::uint64_t rng_seed) const
+                              std::uint64_t rng_seed, const FrameSink& on_frames) const
 {
     check_seed(seed);
     if (waypoints_xy.size() < 2) {
@@ -354,6 +355,55 @@ WalkResult Locomotion::follow(const geometry::Navmesh& tight, const std::vector<
     root.waypoint = 1;
     nodes.push_back(root);
     std::vector<int> frontier{0};
+
+    // Streaming: the frames of the kept nodes' common ancestor are final.
+    std::vector<Pose> committed = seed; // seed + frames of the chain up to committed_node
+    int committed_node = 0;
+    std::size_t emitted = 0;
+    auto common_ancestor = [&](const std::vector<int>& ids) {
+        int a = ids.front();
+        for (const int id : ids) {
+            int b = id;
+            while (nodes[static_cast<std::size_t>(a)].depth > nodes[static_cast<std::size_t>(b)].depth) {
+                a = nodes[static_cast<std::size_t>(a)].parent;
+            }
+            while (nodes[static_cast<std::size_t>(b)].depth > nodes[static_cast<std::size_t>(a)].depth) {
+                b = nodes[static_cast<std::size_t>(b)].parent;
+            }
+            while (a != b) {
+                a = nodes[static_cast<std::size_t>(a)].parent;
+                b = nodes[static_cast<std::size_t>(b)].parent;
+            }
+        }
+        return a;
+    };
+    auto emit = [&](const std::vector<Pose>& frames, std::size_t end) {
+        if (end > emitted) {
+            on_frames(std::span<const Pose>(frames.data() + emitted, end - emitted), emitted);
+            emitted = end;
+        }
+    };
+    auto commit = [&](int node) {
+        if (nodes[static_cast<std::size_t>(node)].depth <=
+            nodes[static_cast<std::size_t>(committed_node)].depth) {
+            return;
+        }
+        std::vector<int> chain;
+        for (int k = node; k != committed_node; k = nodes[static_cast<std::size_t>(k)].parent) {
+            chain.push_back(k);
+        }
+        for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+            const auto& f = nodes[static_cast<std::size_t>(*it)].frames;
+            committed.insert(committed.end(), f.begin(), f.end());
+        }
+        committed_node = node;
+        if (!o.lock_feet) {
+            emit(committed, committed.size());
+        } else if (committed.size() >= 3) {
+            // Foot locking decides frame t from frames ≤ t + 1: all but the last frame are final.
+            emit(lock_feet(body.skeleton(), Motion{40.0, committed}).frames, committed.size() - 1);
+        }
+    };
     const int depth_limit = std::min(o.max_depth, o.depth_per_waypoint * last);
     detail::StepBatch batch;
     PolicyOutput act;
@@ -399,6 +449,7 @@ WalkResult Locomotion::follow(const geometry::Navmesh& tight, const std::vector<
                 locomotion_rewards(e.geometry, batch.local_targets[k], map, z, weights);
             Node child;
             child.parent = parents[k];
+            child.depth = nodes[static_cast<std::size_t>(parents[k])].depth + 1;
             child.waypoint = nodes[static_cast<std::size_t>(parents[k])].waypoint;
             child.frames = std::move(e.world);
             child.seed.assign(child.frames.end() - 2, child.frames.end());
@@ -450,6 +501,9 @@ WalkResult Locomotion::follow(const geometry::Navmesh& tight, const std::vector<
             }
         }
         result.primitives = depth + 1;
+        if (on_frames) {
+            commit(common_ancestor(frontier));
+        }
     }
 
     // The chain of the best leaf.
@@ -469,6 +523,9 @@ WalkResult Locomotion::follow(const geometry::Navmesh& tight, const std::vector<
     if (o.lock_feet) {
         result.motion = lock_feet(body.skeleton(), result.motion);
     }
+    if (on_frames) {
+        emit(result.motion.frames, result.motion.frames.size());
+    }
     result.final_distance = (result.motion.frames.back().root - result.waypoints.back()).head<2>().norm();
     result.reached = reached;
     if (!reached) {
@@ -480,7 +537,8 @@ WalkResult Locomotion::follow(const geometry::Navmesh& tight, const std::vector<
 }
 
 WalkResult Locomotion::walk(const geometry::SceneNavmeshes& navmeshes, const std::vector<Pose>& seed,
-                            const Eigen::Vector2d& goal, const SearchOptions& o, std::uint64_t rng_seed) const
+                            const Eigen::Vector2d& goal, const SearchOptions& o, std::uint64_t rng_seed,
+                            const FrameSink& on_frames) const
 {
     check_seed(seed);
     if (!goal.allFinite()) {
@@ -496,7 +554,7 @@ WalkResult Locomotion::walk(const geometry::SceneNavmeshes& navmeshes, const std
         r.motion.frames = seed;
         return r;
     }
-    return follow(navmeshes.tight, seed, path.waypoints, o, rng_seed);
+    return follow(navmeshes.tight, seed, path.waypoints, o, rng_seed, on_frames);
 }
 
 } // namespace inhabit::motion

@@ -387,6 +387,39 @@ TEST(Walk, CrossesATinyRoomAroundTheTableWithTheShippedWeights)
     EXPECT_GT(feet_in, static_cast<int>(0.7 * static_cast<double>(w.motion.frames.size())));
 }
 
+TEST(Walk, StreamsFinalFramesWhileSearching)
+{
+    const auto loco = shipped();
+    ASSERT_TRUE(loco) << "models/policy_locomotion.pt is part of the repository";
+    im::PrimitiveModel::set_threads(1);
+    const ig::SceneNavmeshes nav = tiny_scene();
+    const im::Pose start = im::standing_pose(loco->primitives().body().skeleton(), 0.6, 1.5, 0.0);
+    for (const bool lock : {true, false}) {
+        im::SearchOptions o;
+        o.lock_feet = lock;
+        std::vector<im::Pose> streamed;
+        std::vector<std::size_t> chunks;
+        const im::WalkResult w =
+            loco->walk(nav, {start}, {5.4, 1.5}, o, 4, [&](std::span<const im::Pose> f, std::size_t first) {
+                EXPECT_EQ(first, streamed.size()); // in order, no gaps
+                streamed.insert(streamed.end(), f.begin(), f.end());
+                chunks.push_back(f.size());
+            });
+        ASSERT_TRUE(w.reached) << w.message;
+        ASSERT_EQ(streamed.size(), w.motion.frames.size());
+        for (std::size_t t = 0; t < streamed.size(); ++t) {
+            EXPECT_EQ(streamed[t].root, w.motion.frames[t].root) << "frame " << t;
+            for (int j = 0; j < im::kNumJoints; ++j) {
+                EXPECT_EQ(streamed[t].local[j].coeffs(), w.motion.frames[t].local[j].coeffs())
+                    << "frame " << t;
+            }
+        }
+        // Streamed while searching: many chunks, the first long before the end.
+        EXPECT_GT(chunks.size(), 5u);
+        EXPECT_LT(chunks.front(), streamed.size() / 4);
+    }
+}
+
 TEST(Walk, BadRequestsSayWhy)
 {
     const auto loco = shipped();

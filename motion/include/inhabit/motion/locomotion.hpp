@@ -136,13 +136,20 @@ public:
 
     /// Walks from `seed` (1 or 2 world poses) through `waypoints` (xy; the first is where the body
     /// is) with the tight navmesh's walkability maps.
+    ///
+    /// `on_frames` (optional) streams the motion while it is searched: frames are final once every
+    /// node the search keeps descends from them (their common ancestor), and foot locking only
+    /// looks one frame ahead, so they are passed on as soon as that holds. In order, without gaps
+    /// or repeats; together exactly `motion.frames`, the seed included (when a path was found).
+    using FrameSink = std::function<void(std::span<const Pose> frames, std::size_t first_index)>;
     WalkResult follow(const geometry::Navmesh& tight, const std::vector<Pose>& seed,
                       const std::vector<Eigen::Vector2d>& waypoints, const SearchOptions& options,
-                      std::uint64_t rng_seed) const;
+                      std::uint64_t rng_seed, const FrameSink& on_frames = {}) const;
     /// Plans a path on the loose navmesh from the seed's pelvis to `goal` and follows it. An
     /// unreachable goal returns reached = false with the path finder's message.
     WalkResult walk(const geometry::SceneNavmeshes& navmeshes, const std::vector<Pose>& seed,
-                    const Eigen::Vector2d& goal, const SearchOptions& options, std::uint64_t rng_seed) const;
+                    const Eigen::Vector2d& goal, const SearchOptions& options, std::uint64_t rng_seed,
+                    const FrameSink& on_frames = {}) const;
 
 private:
     PrimitiveModel primitives_;
