@@ -119,10 +119,6 @@ LocomotionRewards locomotion_rewards(const PrimitiveGeometry& p, const Eigen::Ve
         d = std::min(d, static_cast<double>((Eigen::Vector3f(p.joints.row(t).head<3>()) - target).norm()));
     }
     r.min_distance = d;
-    auto pelvis_distance = [&](Eigen::Index t) {
-        return static_cast<double>((Eigen::Vector3f(p.joints.row(t).head<3>()) - target).norm());
-    };
-    r.progress = pelvis_distance(0) - pelvis_distance(frames - 1);
     r.distance = 1.0 - std::sqrt(std::max(d - w.goal_threshold, 1e-10));
     const auto last = p.joints.row(frames - 1);
     const Eigen::Vector2f right =
@@ -136,7 +132,7 @@ LocomotionRewards locomotion_rewards(const PrimitiveGeometry& p, const Eigen::Ve
     }
     r.success = d < w.goal_threshold ? 1.0 : 0.0;
     r.total = w.floor * r.floor + w.skate * r.skate + w.prior * r.prior + w.penetration * r.penetration +
-              w.distance * r.distance + w.facing * r.facing + w.success * r.success + w.progress * r.progress;
+              w.distance * r.distance + w.facing * r.facing + w.success * r.success;
     return r;
 }
 

@@ -75,8 +75,6 @@ int main(int argc, char** argv)
     loco->add_option("--w-distance", o.weights.distance, "weight of the goal-distance reward")
         ->capture_default_str();
     loco->add_option("--w-success", o.weights.success, "weight of the success reward")->capture_default_str();
-    loco->add_option("--w-progress", o.weights.progress, "weight of the progress shaping [1/m]")
-        ->capture_default_str();
     loco->add_option("--gamma", o.gamma, "discount")->capture_default_str();
     loco->add_flag("--bootstrap", o.bootstrap_truncated,
                    "bootstrap episodes cut at --steps with the critic's value");

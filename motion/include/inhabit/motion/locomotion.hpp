@@ -39,7 +39,6 @@ struct PrimitiveGeometry {
 
 struct LocomotionRewardWeights {
     double floor = 1, skate = 1, prior = 1, penetration = 1, distance = 1, facing = 1, success = 1;
-    double progress = 0; ///< [1/m] potential-based shaping: pelvis distance gained over the primitive
     double penetration_scale = 2.0; ///< exp(−scale·cells): 2 in training, 1 at test time (reference §3.1-3.2)
     double goal_threshold = 0.05; ///< [m] pelvis–target distance that counts as reached
     double foot_height = 0.02;    ///< [m] the lowest foot marker's height standing (resting_foot_height)
@@ -68,7 +67,6 @@ struct LocomotionRewardWeights {
 
 struct LocomotionRewards {
     double floor = 0, skate = 0, prior = 0, penetration = 0, distance = 0, facing = 0, success = 0;
-    double progress = 0; ///< [m] first-frame minus last-frame pelvis–target distance
     double total = 0;
     double min_distance = 0; ///< [m] min over frames of the 3-D pelvis–target distance
     int blocked_cells = 0;   ///< non-walkable map cells under the feet

@@ -49,7 +49,8 @@ public:
     /// Loads the scene once (concurrent callers wait for the same load); failures are not
     /// remembered, so a fixed file can be loaded by the next request.
     SceneLookup get(const std::string& scene_id);
-    /// Scene ids under the root: manifests (.json) and single-file rooms (.glb, .gltf, .obj, .ply, .fbx).
+    /// The manifests (.json) under the root. Single-file rooms (.glb, .gltf, .obj, .ply, .fbx) can be
+    /// named too but are not listed: such files are usually object meshes of a manifest.
     std::vector<std::string> available() const;
     std::size_t loaded() const;
     const std::filesystem::path& root() const { return root_; }
