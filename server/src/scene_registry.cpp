@@ -80,6 +80,12 @@ std::vector<std::string> LoadedScene::affordances(const geometry::SceneObject& o
     return a;
 }
 
+Eigen::Vector2d LoadedScene::approach(const geometry::SceneObject& o) const
+{
+    const geometry::AABB b = o.mesh.bounds();
+    return navmeshes.loose.closest_point(((b.min + b.max) / 2).head<2>()).point;
+}
+
 SceneRegistry::SceneRegistry(fs::path root, RegistryOptions options) : options_(options)
 {
     std::error_code ec;
@@ -161,6 +167,18 @@ std::size_t SceneRegistry::loaded() const
 {
     const std::lock_guard lock(mutex_);
     return scenes_.size();
+}
+
+std::vector<std::string> SceneRegistry::loaded_ids() const
+{
+    const std::lock_guard lock(mutex_);
+    std::vector<std::string> ids;
+    for (const auto& [id, pending] : scenes_) {
+        if (pending.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+            ids.push_back(id);
+        }
+    }
+    return ids;
 }
 
 msg::SceneInfo scene_info(const LoadedScene& s, const std::string& request_id, bool from_cache)

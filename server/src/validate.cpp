@@ -1,4 +1,5 @@
 #include <inhabit/geometry/path.hpp>
+#include <inhabit/idl/dds.hpp>
 #include <inhabit/motion/error.hpp>
 #include <inhabit/motion/skeleton.hpp>
 #include <inhabit/server/validate.hpp>
@@ -20,23 +21,6 @@ Rejection bad(std::string m)
 bool finite(const msg::Vec2& v)
 {
     return std::isfinite(v.x()) && std::isfinite(v.y());
-}
-
-std::string task_name(msg::TaskKind k)
-{
-    switch (k) {
-    case msg::WALK_TO:
-        return "walk_to";
-    case msg::SIT_ON:
-        return "sit_on";
-    case msg::LIE_ON:
-        return "lie_on";
-    case msg::STAND_UP:
-        return "stand_up";
-    case msg::WAIT:
-        return "wait";
-    }
-    return fmt::format("task kind {}", static_cast<int>(k));
 }
 
 std::string object_list(const geometry::Scene& s)
@@ -92,7 +76,7 @@ std::optional<Rejection> validate_request(const msg::SynthesisRequest& r, const 
     }
     for (std::size_t i = 0; i < r.tasks().size(); ++i) {
         const msg::Task& t = r.tasks()[i];
-        const std::string where = fmt::format("task {} ({})", i, task_name(t.kind()));
+        const std::string where = fmt::format("task {} ({})", i, dds::task_name(t.kind()));
         switch (t.kind()) {
         case msg::WALK_TO:
             if (t.object_id().empty() && !finite(t.point())) {
@@ -138,7 +122,7 @@ std::optional<Rejection> validate_in_scene(const msg::SynthesisRequest& r, const
     Eigen::Vector2d at = start;
     for (std::size_t i = 0; i < r.tasks().size(); ++i) {
         const msg::Task& t = r.tasks()[i];
-        const std::string where = fmt::format("task {} ({})", i, task_name(t.kind()));
+        const std::string where = fmt::format("task {} ({})", i, dds::task_name(t.kind()));
         if (!t.object_id().empty()) {
             const geometry::SceneObject* o = s.find(t.object_id());
             if (o == nullptr) {
@@ -156,8 +140,10 @@ std::optional<Rejection> validate_in_scene(const msg::SynthesisRequest& r, const
                                              t.kind() == msg::SIT_ON ? "sat" : "lain"),
                                  std::nullopt};
             }
-        } else if (t.kind() == msg::WALK_TO) {
-            const Eigen::Vector2d goal(t.point().x(), t.point().y());
+        }
+        if (t.kind() == msg::WALK_TO) {
+            const Eigen::Vector2d goal = t.object_id().empty() ? Eigen::Vector2d(t.point().x(), t.point().y())
+                                                               : s.approach(*s.find(t.object_id()));
             const geometry::PathResult p = query.find(at, goal);
             if (p.status == geometry::PathStatus::unreachable) {
                 return Rejection{msg::UNREACHABLE, fmt::format("{}: {}", where, p.message),

@@ -26,6 +26,9 @@ struct LoadedScene {
     /// the geometric affordance finder lands).
     std::vector<std::string> affordances(const geometry::SceneObject& o) const;
     const geometry::SceneObject* find(const std::string& object_id) const { return scene.find(object_id); }
+    /// Where a body walking to the object stops: the walkable point (loose navmesh) closest to the
+    /// centre of its footprint.
+    Eigen::Vector2d approach(const geometry::SceneObject& o) const;
 };
 
 struct RegistryOptions {
@@ -53,6 +56,8 @@ public:
     /// named too but are not listed: such files are usually object meshes of a manifest.
     std::vector<std::string> available() const;
     std::size_t loaded() const;
+    /// The ids of the scenes in memory (loaded and ready).
+    std::vector<std::string> loaded_ids() const;
     const std::filesystem::path& root() const { return root_; }
 
 private:
