@@ -18,6 +18,8 @@ PACKAGES=(
   clang libclang-rt-14-dev
   # DDS: Fast DDS 2.9 + Fast CDR; fastddsgen is a Java tool
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
+  # a second DDS implementation, for the interop test (a subscriber we did not write)
+  cyclonedds-dev cyclonedds-tools
   # math and geometry
   libeigen3-dev libfcl-dev libccd-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev libassimp-dev
   # networks and training. Without libopenblas0-pthread libtorch falls back to reference BLAS

@@ -31,3 +31,23 @@ else()
   set_tests_properties(fuzz_replay.navmesh PROPERTIES LABELS geometry PASS_REGULAR_EXPRESSION "without a crash")
 endif()
 inhabit_test(server_test SOURCES server/registry_test.cpp DEPS inhabit_server LABELS server)
+
+# The service as separate processes (inhabitd, the inhabit CLI, this test as a client) over DDS.
+inhabit_test(service_test SOURCES service/service_process_test.cpp
+  DEPS inhabit_client inhabit_dds inhabit_motion nlohmann_json::nlohmann_json LABELS service)
+target_compile_definitions(service_test PRIVATE INHABIT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(service_test inhabitd inhabit)
+
+# Interop: a Cyclone DDS subscriber (a peer we did not write) receives inhabitd's frames over UDP.
+find_package(CycloneDDS QUIET)
+if(CycloneDDS_FOUND)
+  enable_language(C)
+  idlc_generate(TARGET inhabit_cyclone_types FILES ${PROJECT_SOURCE_DIR}/idl/Service.idl
+                ${PROJECT_SOURCE_DIR}/idl/Heartbeat.idl INCLUDES ${PROJECT_SOURCE_DIR}/idl)
+  add_executable(inhabit-cyclone-listen interop/cyclone_listen.c)
+  target_link_libraries(inhabit-cyclone-listen PRIVATE inhabit_cyclone_types CycloneDDS::ddsc)
+  target_compile_definitions(service_test PRIVATE INHABIT_CYCLONE_LISTEN="$<TARGET_FILE:inhabit-cyclone-listen>")
+  add_dependencies(service_test inhabit-cyclone-listen)
+else()
+  message(STATUS "Cyclone DDS not found (cyclonedds-dev, cyclonedds-tools): the interop test will skip")
+endif()

@@ -503,6 +503,8 @@ int main(int argc, char** argv)
                         }
                     };
                     *w = client.watch(watch_id, std::move(h));
+                    fmt::print("watching {}\n", watch_id);
+                    std::fflush(stdout);
                     auto fut = done->get_future();
                     return std::async(std::launch::deferred,
                                       [fut = std::move(fut), w]() mutable { return fut.get(); });

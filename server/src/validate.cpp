@@ -150,7 +150,16 @@ std::optional<Rejection> validate_in_scene(const msg::SynthesisRequest& r, const
                                  p.closest_reachable};
             }
             if (!p.found()) {
-                return Rejection{msg::UNREACHABLE, fmt::format("{}: {}", where, p.message), std::nullopt};
+                // Far off the floor: the closest point the body can walk to, in the start's part of it.
+                const geometry::Navmesh& nav = s.navmeshes.loose;
+                const geometry::MeshPoint from = nav.closest_point(at);
+                const int component =
+                    from.triangle >= 0 ? nav.components()[static_cast<std::size_t>(from.triangle)] : -1;
+                const Eigen::Vector2d closest = nav.closest_point(goal, component).point;
+                return Rejection{msg::UNREACHABLE,
+                                 fmt::format("{}: {}; the closest reachable point is ({:.2f}, {:.2f})", where,
+                                             p.message, closest.x(), closest.y()),
+                                 closest};
             }
             at = p.goal;
         }
