@@ -22,3 +22,4 @@ inhabit_bench(inhabit-bench-navmesh navmesh_bench.cpp DEPS inhabit_geometry reca
 inhabit_bench(inhabit-bench-sdf sdf_bench.cpp DEPS inhabit_geometry)
 inhabit_bench(inhabit-bench-primitives primitives_bench.cpp DEPS inhabit_motion)
 inhabit_bench(inhabit-bench-locomotion locomotion_bench.cpp DEPS inhabit_motion)
+inhabit_bench(inhabit-bench-service service_bench.cpp DEPS inhabit_server inhabit_client)

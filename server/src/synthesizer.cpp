@@ -42,7 +42,8 @@ msg::Quat quat(const Eigen::Quaterniond& q)
 // Turns the canonical body's poses into the character's frames: the same joint rotations on the
 // character's skeleton, the pelvis raised or lowered by the ratio of pelvis heights (the path on
 // the floor is kept), foot contacts and markers from the character's own body. Holds back one
-// frame so the request's final frame can carry `last`.
+// frame so the request's final frame can carry `last` — except the start pose, which goes out at
+// once: a client sees the character within milliseconds of its request.
 class Emitter {
 public:
     Emitter(const msg::SynthesisRequest& r, const im::Skeleton& canonical, FrameOutput& out,
@@ -93,6 +94,7 @@ public:
             f.markers(std::move(markers));
         }
         f.task_index(task);
+        last_task_ = task;
         // The foot-lock rule (foot_lock.hpp): low and slow is planted.
         bool contact[2];
         for (int side = 0; side < 2; ++side) {
@@ -107,13 +109,20 @@ public:
         if (pending_) {
             out_.frame(*pending_);
         }
-        pending_ = std::move(f);
+        if (count_ == 0) {
+            out_.frame(f);
+        } else {
+            pending_ = std::move(f);
+        }
         ++count_;
     }
 
     /// Publishes the held frame; `last` when the request completed.
     void finish(bool last)
     {
+        if (last && !pending_) { // only the start pose went out: hold it one more frame to end the stream
+            push(tail_.back(), last_task_);
+        }
         if (pending_) {
             pending_->last(last);
             out_.frame(*pending_);
@@ -142,6 +151,7 @@ private:
     std::vector<im::Pose> tail_;
     std::optional<msg::MotionFrame> pending_;
     std::uint32_t count_ = 0;
+    std::uint32_t last_task_ = 0;
 };
 
 } // namespace

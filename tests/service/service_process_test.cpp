@@ -319,6 +319,19 @@ TEST(Service, ReplaysAFinishedRequestForALateJoiner)
     EXPECT_NE(us.message().find("no finished request"), std::string::npos) << us.message();
 }
 
+TEST(Service, AStreamEndsWithItsLastFrameEvenWhenTheBodyBarelyMoves)
+{
+    const Domain d;
+    Server server(d);
+    auto client = connect(d);
+    Stream s;
+    auto f = client->synthesize(request({walk(3.0, 0.4)}), s.handlers()); // where it already stands
+    const msg::Status st = final_status(f);
+    ASSERT_EQ(st.state(), msg::DONE) << st.message();
+    EXPECT_GE(st.frames(), 2u);
+    s.expect_complete(st.frames());
+}
+
 TEST(Service, CancelsARunningRequest)
 {
     const Domain d;
