@@ -17,7 +17,7 @@ RUN apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --
 COPY --from=build /src/build/release/bin/ /opt/inhabit/bin/
 COPY --from=build /src/models/ /opt/inhabit/models/
 COPY --from=build /src/data/ /opt/inhabit/data/
-COPY docker/fastdds-udp.xml docker/fastdds-shm.xml /opt/inhabit/etc/
+COPY docker/fastdds-udp.xml docker/fastdds-shm.xml docker/inhabitd.toml /opt/inhabit/etc/
 ENV PATH=/opt/inhabit/bin:$PATH
 WORKDIR /opt/inhabit
-CMD ["inhabit-demo"]
+CMD ["inhabitd", "--config", "/opt/inhabit/etc/inhabitd.toml"]

@@ -1,14 +1,54 @@
-# Runs Inhabit in containers. Fast DDS's shared-memory transport needs a shared /dev/shm
-# between containers and the same host network identity; containers rarely have both, so
-# every service uses the UDP-only profile (docker/fastdds-udp.xml).
-# Today this runs the demo job; the DDS server (inhabitd) and a client service join here
-# when the service issue lands.
+# Runs Inhabit in containers: the server and a client that asks it for the demo sequence and
+# writes the streamed frames to ./out. Fast DDS's shared-memory transport needs a shared /dev/shm
+# between containers and the same host network identity; containers rarely have both, so every
+# service uses the UDP-only profile (docker/fastdds-udp.xml), discovering each other by multicast
+# on the compose network.
+#   docker compose -f docker/compose.yaml up --build --abort-on-container-exit
 services:
-  demo:
+  inhabitd:
     build:
       context: ..
       dockerfile: docker/Dockerfile
     image: inhabit:latest
-    command: ["inhabit-demo"]
+    command: ["inhabitd", "--config", "/opt/inhabit/etc/inhabitd.toml"]
     environment:
       FASTRTPS_DEFAULT_PROFILES_FILE: /opt/inhabit/etc/fastdds-udp.xml
+    stop_signal: SIGTERM
+    stop_grace_period: 20s
+
+  client:
+    image: inhabit:latest
+    depends_on: [inhabitd]
+    command:
+      - inhabit
+      - --timeout
+      - "60"
+      - synth
+      - --scene
+      - living_room.json
+      - --start
+      - 3,0.4
+      - --task
+      - walk_to:stool
+      - --task
+      - wait:1
+      - --task
+      - walk_to:chair
+      - --task
+      - wait:1
+      - --task
+      - walk_to:sofa
+      - --bvh
+      - /out/demo-sequence.bvh
+      - --jsonl
+      - /out/demo-sequence.jsonl
+    environment:
+      FASTRTPS_DEFAULT_PROFILES_FILE: /opt/inhabit/etc/fastdds-udp.xml
+    volumes:
+      - ./out:/out
+
+  # The offline pipeline demo (no DDS): inhabit-demo --no-service.
+  demo:
+    image: inhabit:latest
+    profiles: [demo]
+    command: ["inhabit-demo", "--no-service"]

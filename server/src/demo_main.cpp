@@ -2,7 +2,12 @@
 // scene and prints what it did: scene → loose and tight navmeshes → a collision-free path across
 // the room → a walkability map along it → the signed distance fields of the objects a person can
 // sit or lie on, built once and then loaded from the on-disk cache → the default body posed at the
-// start of the path, checked against those SDFs and written with its markers to a .glb.
+// start of the path, checked against those SDFs and written with its markers to a .glb → a walk
+// along the path with the locomotion policy and tree search → the same scene served by inhabitd,
+// started as a separate process, with this program as its DDS client asking for a sequence of
+// tasks and writing the frames as they stream in.
+#include <inhabit/client/client.hpp>
+#include <inhabit/client/recording.hpp>
 #include <inhabit/geometry/navmesh.hpp>
 #include <inhabit/geometry/path.hpp>
 #include <inhabit/geometry/scene_io.hpp>
@@ -25,6 +30,12 @@
 #include <exception>
 #include <filesystem>
 #include <numbers>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+
+extern char** environ;
 
 namespace ig = inhabit::geometry;
 
@@ -221,9 +232,115 @@ inhabit::motion::Pose pose_body(const ig::Scene& scene, const std::vector<Object
     return pose;
 }
 
+// Step 7: inhabitd in its own process on a private DDS domain, this program as its client.
+bool run_service(const char* argv0, const std::filesystem::path& scene_file,
+                 const std::filesystem::path& models, int domain, const std::filesystem::path& out_dir)
+{
+    namespace fs = std::filesystem;
+    namespace ic = inhabit::client;
+    namespace msg = inhabit::msg;
+    std::error_code ec;
+    const fs::path daemon = fs::weakly_canonical(fs::path(argv0), ec).parent_path() / "inhabitd";
+    if (!fs::exists(daemon)) {
+        fmt::print(stderr, "no inhabitd next to inhabit-demo ({}): build the inhabitd target\n",
+                   daemon.string());
+        return false;
+    }
+    const std::string dom = std::to_string(domain);
+    const std::vector<std::string> args{daemon.string(),
+                                        "--domain",
+                                        dom,
+                                        "--scene-root",
+                                        scene_file.parent_path().string(),
+                                        "--models",
+                                        models.string(),
+                                        "--preload",
+                                        scene_file.filename().string(),
+                                        "--log-level",
+                                        "warn"};
+    std::vector<char*> argv;
+    for (const auto& a : args) {
+        argv.push_back(const_cast<char*>(a.c_str()));
+    }
+    argv.push_back(nullptr);
+    pid_t pid = -1;
+    if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) {
+        fmt::print(stderr, "could not start {}\n", daemon.string());
+        return false;
+    }
+    fmt::print("Service: started inhabitd (pid {}) on DDS domain {}, scene root {}\n", pid, domain,
+               scene_file.parent_path().string());
+    bool ok = false;
+    try {
+        ic::Client client({domain, false, "inhabit-demo"});
+        if (!client.wait_for_server(std::chrono::seconds(30))) {
+            throw std::runtime_error("inhabitd did not answer within 30 s");
+        }
+        const msg::SceneInfo info = client.load_scene(scene_file.filename().string()).get();
+        if (!info.ok()) {
+            throw std::runtime_error(info.error());
+        }
+        fmt::print("  scene {}: {} objects, loose navmesh {:.1f} m² ({})\n", info.scene_id(),
+                   info.objects().size(), info.loose().area(),
+                   info.from_cache() ? "preloaded" : "loaded now");
+        // The teaser's route; sitting and lying join when the interaction policies land.
+        msg::SynthesisRequest r;
+        r.scene_id(info.scene_id());
+        r.character().character_id("demo");
+        r.character().height(1.75);
+        r.character().start().x(3.0);
+        r.character().start().y(0.4);
+        r.seed(2026);
+        auto task = [](msg::TaskKind k, const std::string& object, double seconds = 0) {
+            msg::Task t;
+            t.kind(k);
+            t.object_id(object);
+            t.seconds(seconds);
+            return t;
+        };
+        r.tasks({task(msg::WALK_TO, "stool"), task(msg::WAIT, "", 1.0), task(msg::WALK_TO, "chair"),
+                 task(msg::WAIT, "", 1.0), task(msg::WALK_TO, "sofa")});
+        fmt::print("  request: walk_to stool, wait 1 s, walk_to chair, wait 1 s, walk_to sofa\n");
+        ic::StreamFiles files(out_dir / "inhabit-demo-service.bvh", out_dir / "inhabit-demo-service.jsonl");
+        std::mutex m;
+        std::optional<std::chrono::steady_clock::time_point> first;
+        ic::Handlers h;
+        h.on_skeleton = [&](const msg::SkeletonDescription& s) {
+            const std::lock_guard lock(m);
+            files.skeleton(s);
+        };
+        h.on_frame = [&](const msg::MotionFrame& f) {
+            const std::lock_guard lock(m);
+            if (!first) {
+                first = std::chrono::steady_clock::now();
+            }
+            files.frame(f);
+        };
+        const auto t0 = std::chrono::steady_clock::now();
+        const msg::Status st = client.synthesize(r, h).get();
+        const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const std::lock_guard lock(m);
+        files.finish(st);
+        ok = st.state() == msg::DONE && files.frames() == st.frames();
+        fmt::print(
+            "  {}: {} — {} frames ({:.1f} s of motion) streamed, first after {:.1f} ms, all after {:.2f} s; "
+            "written to inhabit-demo-service.bvh and .jsonl\n",
+            ic::to_string(st.state()), st.message(), files.frames(), files.frames() / 40.0,
+            first ? std::chrono::duration<double>(*first - t0).count() * 1e3 : 0.0, total);
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "  service step failed: {}\n", e.what());
+    }
+    ::kill(pid, SIGTERM);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    const bool clean = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    fmt::print("  inhabitd stopped on SIGTERM ({})\n", clean ? "exit 0" : "NOT a clean exit");
+    return ok && clean;
+}
+
 int run(const std::filesystem::path& scene_file, double loose_radius, double tight_radius,
         const std::filesystem::path& cache_dir, int sdf_resolution, const std::filesystem::path& body_file,
-        const std::filesystem::path& model_file)
+        const std::filesystem::path& model_file, const char* argv0, int service_domain)
 {
     const ig::Scene scene = ig::load_manifest(scene_file, scene_file.parent_path());
     fmt::print("Scene '{}' from {}: {} objects, {} triangles\n", scene.name, scene_file.string(),
@@ -291,7 +408,12 @@ int run(const std::filesystem::path& scene_file, double loose_radius, double tig
     walk_path(model_file, std::filesystem::path(model_file).replace_filename("policy_locomotion.pt"), scene,
               nav, standing, goal,
               std::filesystem::path(body_file).replace_filename("inhabit-demo-walk.bvh"));
-    return off_mesh == 0 ? 0 : 1;
+    bool service_ok = true;
+    if (service_domain >= 0) {
+        service_ok = run_service(argv0, scene_file, std::filesystem::path(model_file).parent_path(),
+                                 service_domain, std::filesystem::absolute(body_file).parent_path());
+    }
+    return off_mesh == 0 && service_ok ? 0 : 1;
 }
 
 } // namespace
@@ -324,9 +446,19 @@ int main(int argc, char** argv)
                                      "primitives_locomotion.pt")
                             .string();
     app.add_option("--model", model, "locomotion primitive weights")->capture_default_str();
+    int service_domain = 0;
+    bool no_service = false;
+    app.add_option("--service-domain", service_domain,
+                   "DDS domain for the service step (default: a private one from the process id)")
+        ->check(CLI::Range(0, 232));
+    app.add_flag("--no-service", no_service, "skip the service step (inhabitd + client)");
     CLI11_PARSE(app, argc, argv);
+    if (app.count("--service-domain") == 0) {
+        service_domain = 160 + static_cast<int>(::getpid() % 60); // not a real deployment's domain 0
+    }
     try {
-        return run(scene, loose, tight, cache, sdf_resolution, body_file, model);
+        return run(scene, loose, tight, cache, sdf_resolution, body_file, model, argv[0],
+                   no_service ? -1 : service_domain);
     } catch (const std::exception& e) {
         fmt::print(stderr, "inhabit-demo: {}\n", e.what());
         return 1;

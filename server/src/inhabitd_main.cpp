@@ -20,6 +20,7 @@ int main(int argc, char** argv)
 {
     CLI::App app{"inhabitd — the Inhabit synthesis server (DDS)"};
     app.set_config("--config", "", "config file (TOML or INI: every long flag name as a key)");
+    app.allow_config_extras(CLI::config_extras_mode::error); // a misspelt key is an error, not a default
     std::string scene_root = INHABIT_SOURCE_DATA_DIR "/scenes";
     std::string models = INHABIT_SOURCE_MODELS_DIR;
     std::vector<std::string> preload;

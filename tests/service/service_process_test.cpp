@@ -199,6 +199,48 @@ TEST(Service, LoadsASceneAndDescribesIt)
     EXPECT_EQ(j["objects"].size(), info.objects().size());
 }
 
+TEST(Service, ReadsItsConfigFileAndFlagsWin)
+{
+    const Domain d;
+    // The shipped example with this machine's paths: every key must be one inhabitd knows.
+    std::ifstream in(source / "docker" / "inhabitd.toml");
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string config = text.str();
+    auto quoted = [](const fs::path& p) { return nlohmann::json(p.string()).dump(); };
+    auto set = [&](const std::string& key, const std::string& value) {
+        std::string line = key; // (GCC 12 warns falsely on chained string + here)
+        line.append(" = ");
+        const auto at = config.find(line);
+        ASSERT_NE(at, std::string::npos) << key;
+        line.append(value);
+        config.replace(at, config.find('\n', at) - at, line);
+    };
+    set("scene-root", quoted(source / "data" / "scenes"));
+    set("models", quoted(source / "models"));
+    set("workers", "3");
+    set("queue", "5");
+    const fs::path file = temp_dir("config") / "inhabitd.toml";
+    std::ofstream(file) << config;
+    Process server({(bin / "inhabitd").string(), "--config", file.string(), "--domain", d.str(),
+                    "--server-id", "configured"},
+                   temp_dir("config") / "inhabitd.log");
+    auto client = connect(d);
+    const msg::Heartbeat hb = *client->heartbeat();
+    EXPECT_EQ(hb.server_id(), "configured");
+    EXPECT_EQ(hb.workers(), 3u);
+    EXPECT_EQ(hb.queue_capacity(), 5u);
+    EXPECT_EQ(hb.scenes_in_memory(), std::vector<std::string>{"living_room.json"}); // preload from the file
+
+    // A config key inhabitd does not know is an error a user sees, not a silent default.
+    std::ofstream(temp_dir("config") / "bad.toml") << "wokers = 4\n";
+    Process bad({(bin / "inhabitd").string(), "--config", (temp_dir("config") / "bad.toml").string(),
+                 "--domain", d.str()},
+                temp_dir("config") / "bad.log");
+    EXPECT_NE(bad.wait(20s).value_or(0), 0);
+    EXPECT_NE(bad.output().find("wokers"), std::string::npos) << bad.output();
+}
+
 TEST(Service, StreamsEveryFrameInOrderToTwoSubscribers)
 {
     const Domain d;
