@@ -24,14 +24,18 @@ set(INHABIT_SOURCE_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set(INHABIT_SOURCE_MODELS_DIR ${CMAKE_CURRENT_SOURCE_DIR}/models)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+if(INHABIT_BUILD_TESTS)
+  enable_testing() # before the parts: viewer/ registers tests of its own
+endif()
+
 add_subdirectory(idl)
 add_subdirectory(geometry)
 add_subdirectory(motion)
 add_subdirectory(server)
 add_subdirectory(client)
+add_subdirectory(viewer)
 
 if(INHABIT_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 if(INHABIT_BUILD_BENCH)

@@ -29,7 +29,14 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   # tests and benchmarks; Recast/Detour is a bench-only peer
   libgtest-dev libgmock-dev libbenchmark-dev librecast-dev
+  # the viewer: headless Chromium for its tests, rsvg-convert for PNG plots
+  chromium librsvg2-bin
 )
+# node + npm bundle three.js into the viewer at build time. Debian's nodejs and npm, unless a
+# node with its own npm is already there (a NodeSource node conflicts with Debian's npm).
+if ! command -v npm >/dev/null 2>&1; then
+  PACKAGES+=(nodejs npm)
+fi
 
 # Skip apt entirely when everything is already there (fast re-runs, offline rebuilds).
 missing=()

@@ -11,6 +11,7 @@ inhabit_library(inhabit_motion
     src/primitives.cpp
     src/foot_lock.cpp
     src/topdown.cpp
+    src/gltf.cpp
     src/policy.cpp
     src/locomotion.cpp
     src/locomotion_train.cpp

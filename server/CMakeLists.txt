@@ -17,7 +17,7 @@ target_compile_definitions(inhabitd PRIVATE INHABIT_SOURCE_DATA_DIR="${INHABIT_S
   INHABIT_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
 add_executable(inhabit-demo src/demo_main.cpp)
-target_link_libraries(inhabit-demo PRIVATE inhabit_geometry inhabit_motion inhabit_client CLI11::CLI11 fmt::fmt)
+target_link_libraries(inhabit-demo PRIVATE inhabit_geometry inhabit_motion inhabit_viewer inhabit_client CLI11::CLI11 fmt::fmt)
 add_dependencies(inhabit-demo inhabitd)
 inhabit_target_defaults(inhabit-demo)
 target_compile_definitions(inhabit-demo PRIVATE INHABIT_SOURCE_DATA_DIR="${INHABIT_SOURCE_DATA_DIR}"

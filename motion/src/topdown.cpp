@@ -2,6 +2,11 @@
 #include <inhabit/motion/error.hpp>
 #include <inhabit/motion/topdown.hpp>
 
+#include <spawn.h>
+#include <sys/wait.h>
+
+extern char** environ;
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -173,13 +178,20 @@ std::string topdown_svg(const TopdownPlot& p)
             "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"7\" fill=\"none\" stroke=\"{}\" stroke-width=\"3\"/>\n",
             f.x(fr.front().root.x()), f.y(fr.front().root.y()), time_colour(0));
     }
+    for (const auto& e : p.penetrations) {
+        const double r = 3.0 + std::min(e.z(), 0.1) * 60.0; // 3 px … 9 px at 10 cm deep
+        s += fmt::format("<path d=\"M{0:.1f} {1:.1f}l{2:.1f} {2:.1f}l{2:.1f} -{2:.1f}l-{2:.1f} -{2:.1f}z\" "
+                         "transform=\"translate(-{2:.1f} 0)\" fill=\"#c2255c\" fill-opacity=\"0.7\"/>\n",
+                         f.x(e.x()), f.y(e.y()) - r, r);
+    }
     s += fmt::format("<text x=\"10\" y=\"22\" font-weight=\"bold\">{}</text>\n", p.title);
     s += fmt::format(
         "<text x=\"10\" y=\"42\" font-size=\"12\">path orange, pelvis blue→red over {:.1f} s, planted feet "
         "green ({}), feet off the tight navmesh red ({})</text>\n"
-        "<text x=\"10\" y=\"58\" font-size=\"12\">obstacles dark; loose navmesh mid blue, tight navmesh "
-        "light blue</text>\n",
-        p.motion != nullptr ? p.motion->duration() : 0.0, planted, off);
+        "<text x=\"10\" y=\"58\" font-size=\"12\">penetrations magenta ({}); obstacles dark; loose navmesh "
+        "mid "
+        "blue, tight navmesh light blue</text>\n",
+        p.motion != nullptr ? p.motion->duration() : 0.0, planted, off, p.penetrations.size());
     s += "</svg>\n";
     return s;
 }
@@ -188,6 +200,31 @@ void write_topdown_svg(const std::filesystem::path& file, const TopdownPlot& plo
 {
     const std::string svg = topdown_svg(plot);
     geometry::write_atomically(file, "top-down plot", [&](std::ostream& o) { o << svg; });
+}
+
+} // namespace inhabit::motion
+
+namespace inhabit::motion {
+
+std::string svg_to_png(const std::filesystem::path& svg, const std::filesystem::path& png, double scale)
+{
+    const std::string zoom = fmt::format("{:.3f}", scale);
+    const std::vector<std::string> args{"rsvg-convert", "--zoom",   zoom,         "--background-color",
+                                        "white",        "--output", png.string(), svg.string()};
+    std::vector<char*> argv;
+    for (const auto& a : args) {
+        argv.push_back(const_cast<char*>(a.c_str()));
+    }
+    argv.push_back(nullptr);
+    pid_t pid = -1;
+    if (posix_spawnp(&pid, "rsvg-convert", nullptr, nullptr, argv.data(), environ) != 0) {
+        return "rsvg-convert is not installed (Debian: librsvg2-bin)";
+    }
+    int status = 0;
+    if (::waitpid(pid, &status, 0) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+        return fmt::format("rsvg-convert could not convert {}", svg.string());
+    }
+    return {};
 }
 
 } // namespace inhabit::motion

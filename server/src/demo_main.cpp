@@ -15,10 +15,12 @@
 #include <inhabit/geometry/walkability.hpp>
 #include <inhabit/motion/body.hpp>
 #include <inhabit/motion/bvh.hpp>
+#include <inhabit/motion/gltf.hpp>
 #include <inhabit/motion/locomotion.hpp>
 #include <inhabit/motion/primitives.hpp>
 #include <inhabit/motion/retarget.hpp>
 #include <inhabit/motion/topdown.hpp>
+#include <inhabit/viewer/viewer.hpp>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -69,10 +71,16 @@ std::filesystem::path find_bundled(const char* argv0, const char* env_var, const
     return dirs.back() / rel;
 }
 
+struct ObjectSdf {
+    std::string id;
+    ig::SdfGrid grid;
+};
+
 /// The default body walks the path with the locomotion policy and the tree search: frames to BVH.
 void walk_path(const std::filesystem::path& primitives_file, const std::filesystem::path& policy_file,
                const ig::Scene& scene, const ig::SceneNavmeshes& nav, const inhabit::motion::Pose& start,
-               const Eigen::Vector2d& goal, const std::filesystem::path& bvh)
+               const Eigen::Vector2d& goal, const std::filesystem::path& bvh,
+               const std::vector<ObjectSdf>& sdfs)
 {
     namespace im = inhabit::motion;
     for (const auto& f : {primitives_file, policy_file}) {
@@ -97,7 +105,19 @@ void walk_path(const std::filesystem::path& primitives_file, const std::filesyst
     }
     im::write_bvh(bvh, im::motion_to_bvh(body.skeleton(), w.motion));
     const std::filesystem::path svg = std::filesystem::path(bvh).replace_filename("inhabit-demo-topdown.svg");
-    im::write_topdown_svg(svg, {&scene, &nav, w.waypoints, &w.motion, &body.skeleton(),
+    // Where the skin went more than 1 cm into a piece of furniture (its SDF), frame by frame.
+    std::vector<Eigen::Vector3d> penetrations;
+    for (const auto& p : w.motion.frames) {
+        const Eigen::Matrix3Xf v = body.vertices(body.joints(p)).cast<float>();
+        double depth = 0;
+        for (const auto& o : sdfs) {
+            depth = std::max(depth, o.grid.penetration(v).max_depth);
+        }
+        if (depth > 0.01) {
+            penetrations.emplace_back(p.root.x(), p.root.y(), depth);
+        }
+    }
+    im::write_topdown_svg(svg, {&scene, &nav, w.waypoints, &w.motion, &body.skeleton(), penetrations,
                                 fmt::format("{}: walk, {:.1f} s", scene.name, w.motion.duration())});
     fmt::print(
         "Walk ({} + {}): {} after {} primitives, {} frames ({:.1f} s of motion) in {:.2f} s on one core "
@@ -109,7 +129,30 @@ void walk_path(const std::filesystem::path& primitives_file, const std::filesyst
         w.motion.duration() / std::max(w.seconds, 1e-9), w.final_distance,
         100.0 * feet_on / static_cast<double>(w.motion.frames.size()),
         im::foot_contact_score(body.skeleton(), w.motion), bvh.string());
-    fmt::print("  top-down plot: {}\n", svg.string());
+    const std::filesystem::path png = std::filesystem::path(svg).replace_extension(".png");
+    const std::string png_error = im::svg_to_png(svg, png, 1.0);
+    fmt::print("  top-down plot: {}{}\n", svg.string(),
+               png_error.empty() ? " and " + png.string() : " (no PNG: " + png_error + ")");
+    // The walk to open anywhere: a .glb (Blender, Unity, Unreal, three.js) and the viewer page.
+    const std::filesystem::path glb = std::filesystem::path(bvh).replace_extension(".glb");
+    im::write_motion_glb(glb, body, w.motion, {&scene, "inhabit-demo walk"});
+    std::vector<Eigen::Vector2d> path;
+    for (const auto& p : w.waypoints) {
+        path.emplace_back(p.head<2>());
+    }
+    const std::filesystem::path page = std::filesystem::path(bvh).replace_filename("inhabit-demo-view.html");
+    inhabit::viewer::write_viewer(
+        page, {fmt::format("{}: walk from the door, {:.1f} s", scene.name, w.motion.duration()),
+               &scene,
+               &nav,
+               path,
+               w.waypoints,
+               {},
+               &body,
+               &w.motion});
+    fmt::print("  {} (the walk with the scene) and {} (open it in a browser: scene, navmeshes, path, the "
+               "animated body)\n",
+               glb.string(), page.string());
 }
 
 /// $INHABIT_CACHE_DIR, then $XDG_CACHE_HOME/inhabit, then ~/.cache/inhabit, then the temp folder.
@@ -127,11 +170,6 @@ std::filesystem::path default_cache_dir()
     }
     return fs::temp_directory_path() / "inhabit-cache";
 }
-
-struct ObjectSdf {
-    std::string id;
-    ig::SdfGrid grid;
-};
 
 std::vector<ObjectSdf> build_sdfs(const ig::Scene& scene, const std::filesystem::path& cache_dir,
                                   int resolution)
@@ -406,8 +444,8 @@ int run(const std::filesystem::path& scene_file, double loose_radius, double tig
     const std::vector<ObjectSdf> sdfs = build_sdfs(scene, cache_dir, sdf_resolution);
     const inhabit::motion::Pose standing = pose_body(scene, sdfs, path.waypoints.front(), fwd, body_file);
     walk_path(model_file, std::filesystem::path(model_file).replace_filename("policy_locomotion.pt"), scene,
-              nav, standing, goal,
-              std::filesystem::path(body_file).replace_filename("inhabit-demo-walk.bvh"));
+              nav, standing, goal, std::filesystem::path(body_file).replace_filename("inhabit-demo-walk.bvh"),
+              sdfs);
     bool service_ok = true;
     if (service_domain >= 0) {
         service_ok = run_service(argv0, scene_file, std::filesystem::path(model_file).parent_path(),

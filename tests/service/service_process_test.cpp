@@ -351,6 +351,7 @@ TEST(Service, ReplaysAFinishedRequestForALateJoiner)
     EXPECT_EQ(rs.state(), msg::DONE);
     again.expect_complete(st.frames());
     const std::lock_guard lock(live.m);
+    ASSERT_EQ(again.size(), live.frames.size());
     for (std::size_t i = 0; i < live.frames.size(); ++i) {
         EXPECT_EQ(live.frames[i].root_position().x(), again.frames[i].root_position().x());
     }

@@ -49,6 +49,12 @@ public:
     }
     /// The joint whose rotation moves most of each vertex.
     int vertex_joint(std::size_t v) const { return skin_[v].joint[0]; }
+    /// A vertex's skinning: two joints and the first one's weight (the second gets the rest).
+    struct VertexSkin {
+        std::array<int, 2> joint;
+        double weight;
+    };
+    VertexSkin skin(std::size_t v) const { return {skin_[v].joint, skin_[v].weight}; }
 
 private:
     struct Skin {

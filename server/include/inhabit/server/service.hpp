@@ -45,7 +45,7 @@ struct ServiceOptions {
     std::size_t keep_results = 32;     ///< finished requests kept for replay (oldest dropped first)
     std::size_t keep_frames = 400'000; ///< … and at most this many frames across them (~0.5 GB with markers)
     RequestLimits limits;
-    std::chrono::milliseconds await_peer{1500};
+    std::chrono::milliseconds await_peer{5000}; // discovery on a loaded 2-core machine can take seconds
 };
 
 struct ServiceCounts {
