@@ -12,7 +12,7 @@ FROM debian:bookworm-slim AS runtime
 # Runtime libraries only: the same list as the build stage would be simpler but ~3 GB larger.
 RUN apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
       libfastrtps2.9 libfastcdr1 libassimp5 libfcl0.7 libccd2 libgmp10 libmpfr6 \
-      libtorch1.13 libopenblas0-pthread libspdlog1.10 libfmt9 ca-certificates \
+      libtorch1.13 libopenblas0-pthread libspdlog1.10 libfmt9 libcpp-httplib0.11 ca-certificates \
     && rm -rf /var/lib/apt/lists/*
 COPY --from=build /src/build/release/bin/ /opt/inhabit/bin/
 COPY --from=build /src/models/ /opt/inhabit/models/

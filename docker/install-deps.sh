@@ -31,6 +31,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev librecast-dev
   # the viewer: headless Chromium for its tests, rsvg-convert for PNG plots
   chromium librsvg2-bin
+  # the viewer's live bridge (a local HTTP server between the DDS stream and the page)
+  libcpp-httplib-dev
 )
 # node + npm bundle three.js into the viewer at build time. Debian's nodejs and npm, unless a
 # node with its own npm is already there (a NodeSource node conflicts with Debian's npm).

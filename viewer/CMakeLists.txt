@@ -43,14 +43,17 @@ inhabit_library(inhabit_viewer
 set(INHABIT_VIEWER_JS_DIR ${work} PARENT_SCOPE)
 
 add_executable(inhabit-view tools/view_main.cpp)
-target_link_libraries(inhabit-view PRIVATE inhabit_viewer inhabit_motion inhabit_geometry CLI11::CLI11 fmt::fmt)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib) # Debian: libcpp-httplib-dev
+target_link_libraries(inhabit-view PRIVATE inhabit_viewer inhabit_motion inhabit_geometry inhabit_client
+  PkgConfig::HTTPLIB CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 target_compile_definitions(inhabit-view PRIVATE INHABIT_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 inhabit_target_defaults(inhabit-view)
 
 if(INHABIT_BUILD_TESTS)
   # A page and a .glb from a real walk in the bundled room, then: the Khronos validator on the .glb,
   # and the page in headless Chromium (skipped, exit 77, when Chromium is not installed).
-  foreach(script validate_glb.mjs viewer_test.mjs)
+  foreach(script validate_glb.mjs viewer_test.mjs live_test.mjs)
     configure_file(test/${script} ${work}/test/${script} COPYONLY)
   endforeach()
   set(out ${CMAKE_BINARY_DIR}/viewer-test)
@@ -63,4 +66,9 @@ if(INHABIT_BUILD_TESTS)
            WORKING_DIRECTORY ${work})
   set_tests_properties(viewer.gltf_validator viewer.chromium PROPERTIES FIXTURES_REQUIRED viewer_files LABELS viewer)
   set_tests_properties(viewer.chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
+  # The live bridge: inhabitd, inhabit-view --live and the inhabit CLI as processes, the page in Chromium.
+  # Domain 232: the service tests take theirs from 100-229.
+  add_test(NAME viewer.live COMMAND ${NODE} test/live_test.mjs ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+           ${PROJECT_SOURCE_DIR}/data/scenes/living_room.json 232 WORKING_DIRECTORY ${work})
+  set_tests_properties(viewer.live PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 240 LABELS viewer RUN_SERIAL TRUE)
 endif()

@@ -149,7 +149,8 @@ void walk_path(const std::filesystem::path& primitives_file, const std::filesyst
                w.waypoints,
                {},
                &body,
-               &w.motion});
+               &w.motion,
+               {}});
     fmt::print("  {} (the walk with the scene) and {} (open it in a browser: scene, navmeshes, path, the "
                "animated body)\n",
                glb.string(), page.string());

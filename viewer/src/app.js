@@ -7,7 +7,8 @@ import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 
 const data = JSON.parse(document.getElementById('inhabit-data').textContent);
 // `clock()` is the animation time (it loops); `played` the animation seconds advanced in total.
-const hook = { ready: false, error: null, clock: () => 0, played: 0, duration: 0, playing: false, frames: data.frames };
+const hook = { ready: false, error: null, clock: () => 0, played: 0, duration: 0, playing: false, frames: data.frames,
+  live: data.live ? { received: 0, status: 'connecting', done: false } : null };
 window.inhabitViewer = hook;
 
 function fail(message) {
@@ -114,7 +115,9 @@ new GLTFLoader().parse(bytes.buffer, '', gltf => {
   camera.position.set(centre.x + 0.2 * r, centre.y + 1.1 * r, centre.z + 0.9 * r);
   controls.target.copy(centre);
   controls.update();
-  if (gltf.animations.length) {
+  if (data.live) {
+    startLive(gltf.scene);
+  } else if (gltf.animations.length) {
     mixer = new THREE.AnimationMixer(gltf.scene);
     action = mixer.clipAction(gltf.animations[0]);
     action.play();
@@ -122,10 +125,54 @@ new GLTFLoader().parse(bytes.buffer, '', gltf => {
     hook.playing = true;
     scrub.max = String(hook.duration);
   }
-  hook.clock = () => (action ? action.time : 0);
+  if (!data.live) hook.clock = () => (action ? action.time : 0);
   hook.ready = true;
   document.getElementById('status').textContent = data.title;
 }, err => fail('could not read the motion: ' + (err && err.message ? err.message : err)));
+
+// Live: frames come from the bridge (inhabit-view --live) while the server synthesizes them; the
+// body plays them at their frame rate, never ahead of what has arrived.
+const live = { frames: [], head: 0, joints: null, trail: null };
+function startLive(root) {
+  live.joints = data.joints.map(name => root.getObjectByName(name));
+  const trailGeometry = new THREE.BufferGeometry();
+  trailGeometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(3 * 200000), 3));
+  trailGeometry.setDrawRange(0, 0);
+  live.trail = new THREE.Line(trailGeometry, new THREE.LineBasicMaterial({ color: 0x7048e8 }));
+  world.add(live.trail);
+  hook.playing = true;
+  hook.clock = () => live.head / data.fps;
+  const poll = async () => {
+    try {
+      const r = await fetch(`${data.live}?from=${live.frames.length}`);
+      const j = await r.json();
+      if (j.reset) live.frames.length = 0; // the bridge started over (a replay)
+      const pos = live.trail.geometry.attributes.position;
+      for (const f of j.frames) {
+        if (live.frames.length < 200000) pos.setXYZ(live.frames.length, f.r[0], f.r[1], 0.035);
+        live.frames.push(f);
+      }
+      pos.needsUpdate = true;
+      live.trail.geometry.setDrawRange(0, live.frames.length);
+      hook.live.received = live.frames.length;
+      hook.live.status = j.status;
+      hook.live.done = j.done;
+      hook.duration = Math.max(0, live.frames.length - 1) / data.fps;
+      scrub.max = String(hook.duration);
+      document.getElementById('status').textContent = `${data.title} — live: ${j.status}`;
+    } catch (e) {
+      hook.live.status = 'bridge unreachable: ' + e.message;
+    }
+    setTimeout(poll, hook.live.done ? 1000 : 100);
+  };
+  poll();
+}
+function showLive(i) {
+  const f = live.frames[i];
+  if (!f) return;
+  live.joints.forEach((node, j) => { if (node) node.quaternion.set(f.q[4 * j + 1], f.q[4 * j + 2], f.q[4 * j + 3], f.q[4 * j]); });
+  if (live.joints[0]) live.joints[0].position.set(f.r[0], f.r[1], f.r[2]);
+}
 
 // Controls: play/pause, scrub, speed.
 const play = document.getElementById('play');
@@ -138,6 +185,7 @@ play.addEventListener('click', () => {
 });
 scrub.addEventListener('input', () => {
   if (action) { action.time = parseFloat(scrub.value); mixer.update(0); }
+  if (data.live) live.head = Math.min(parseFloat(scrub.value) * data.fps, Math.max(0, live.frames.length - 1));
 });
 window.addEventListener('keydown', e => { if (e.code === 'Space') { play.click(); e.preventDefault(); } });
 
@@ -151,6 +199,16 @@ function frame() {
     scrub.value = String(action.time);
   }
   if (action) time.textContent = `${action.time.toFixed(2)} / ${hook.duration.toFixed(2)} s  (frame ${Math.round(action.time * data.fps)} of ${data.frames})`;
+  if (data.live && live.frames.length) {
+    if (hook.playing) {
+      const before = live.head;
+      live.head = Math.min(live.head + dt * data.fps * parseFloat(speed.value), live.frames.length - 1);
+      hook.played += (live.head - before) / data.fps;
+      scrub.value = String(live.head / data.fps);
+    }
+    showLive(Math.floor(live.head));
+    time.textContent = `${(live.head / data.fps).toFixed(2)} / ${hook.duration.toFixed(2)} s  (frame ${Math.floor(live.head)} of ${live.frames.length} received)`;
+  }
   controls.update();
   renderer.render(scene, camera);
 }

@@ -127,6 +127,14 @@ std::string viewer_html(const ViewerPage& p)
     const std::vector<std::uint8_t> glb = motion::motion_glb(*p.body, *p.motion, {p.scene, "inhabit"});
     json data{{"title", p.title},       {"fps", p.motion->fps}, {"frames", p.motion->frames.size()},
               {"body", "inhabit body"}, {"layers", layers},     {"glb", base64(glb)}};
+    json joints = json::array();
+    for (int j = 0; j < motion::kNumJoints; ++j) {
+        joints.push_back(std::string(motion::joint_name(j)));
+    }
+    data["joints"] = joints;
+    if (!p.live.empty()) {
+        data["live"] = p.live;
+    }
     std::string text = data.dump();
     // JSON inside <script>: "</" would end the element.
     for (std::size_t at = text.find("</"); at != std::string::npos; at = text.find("</", at + 3)) {
@@ -134,6 +142,11 @@ std::string viewer_html(const ViewerPage& p)
     }
     const std::string title = html_escape(p.title);
     return fill(detail::kPage, {{"@TITLE@", title}, {"@DATA@", text}, {"@SCRIPT@", detail::kScript}});
+}
+
+std::string live_frame_json(std::uint32_t index, const Eigen::Vector3d& root, const std::vector<double>& wxyz)
+{
+    return json{{"i", index}, {"r", {root.x(), root.y(), root.z()}}, {"q", wxyz}}.dump();
 }
 
 void write_viewer(const std::filesystem::path& file, const ViewerPage& page)

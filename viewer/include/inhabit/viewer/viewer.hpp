@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -27,7 +28,15 @@ struct ViewerPage {
     std::vector<Eigen::Vector3d> goals;     ///< goal-body markers, when a task has them
     const motion::BodyModel* body = nullptr;
     const motion::Motion* motion = nullptr;
+    /// Live mode: poll this URL (`?from=N` → {"frames": [...], "status", "done", "reset"}) and play
+    /// the frames as they come instead of `motion` (which then only gives the body's first pose).
+    std::string live;
 };
+
+/// One frame as the live bridge sends it: {"i": index, "r": [root x, y, z], "q": [w, x, y, z, ...]
+/// for the 22 joints}.
+std::string live_frame_json(std::uint32_t index, const Eigen::Vector3d& root,
+                            const std::vector<double>& wxyz);
 
 /// The page. Throws std::invalid_argument without a body and a non-empty motion.
 std::string viewer_html(const ViewerPage& page);
