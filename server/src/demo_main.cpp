@@ -9,6 +9,7 @@
 #include <inhabit/client/client.hpp>
 #include <inhabit/client/recording.hpp>
 #include <inhabit/geometry/navmesh.hpp>
+#include <inhabit/geometry/navmesh_cache.hpp>
 #include <inhabit/geometry/path.hpp>
 #include <inhabit/geometry/scene_io.hpp>
 #include <inhabit/geometry/sdf_cache.hpp>
@@ -154,22 +155,6 @@ void walk_path(const std::filesystem::path& primitives_file, const std::filesyst
     fmt::print("  {} (the walk with the scene) and {} (open it in a browser: scene, navmeshes, path, the "
                "animated body)\n",
                glb.string(), page.string());
-}
-
-/// $INHABIT_CACHE_DIR, then $XDG_CACHE_HOME/inhabit, then ~/.cache/inhabit, then the temp folder.
-std::filesystem::path default_cache_dir()
-{
-    namespace fs = std::filesystem;
-    if (const char* env = std::getenv("INHABIT_CACHE_DIR"); env && *env) {
-        return env;
-    }
-    if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) {
-        return fs::path(xdg) / "inhabit";
-    }
-    if (const char* home = std::getenv("HOME"); home && *home) {
-        return fs::path(home) / ".cache" / "inhabit";
-    }
-    return fs::temp_directory_path() / "inhabit-cache";
 }
 
 std::vector<ObjectSdf> build_sdfs(const ig::Scene& scene, const std::filesystem::path& cache_dir,
@@ -470,7 +455,7 @@ int main(int argc, char** argv)
         ->check(CLI::Range(0.0, 1.0));
     app.add_option("--tight-radius", tight, "agent radius of the walkability navmesh [m]")
         ->check(CLI::Range(0.0, 1.0));
-    std::string cache = default_cache_dir().string();
+    std::string cache = ig::default_cache_directory().string();
     int sdf_resolution = 128;
     app.add_option("--cache-dir", cache, "where SDFs and other derived data are cached")
         ->capture_default_str();

@@ -2,6 +2,7 @@
 // queues synthesis requests, synthesizes several characters at once and streams their frames over
 // DDS while they are searched. SIGTERM / SIGINT: stop taking requests, end the ones in flight with
 // a status, wait for subscribers to acknowledge, exit 0.
+#include <inhabit/geometry/navmesh_cache.hpp>
 #include <inhabit/motion/primitives.hpp>
 #include <inhabit/server/dds_server.hpp>
 #include <inhabit/server/service.hpp>
@@ -30,6 +31,9 @@ int main(int argc, char** argv)
     std::string log_level = "info";
     is::ServiceOptions so;
     int torch_threads = 0;
+    std::string cache_dir = inhabit::geometry::default_cache_directory().string();
+    bool no_cache = false;
+    is::RegistryOptions ro;
     int exit_after = 0;
     app.add_option("--scene-root", scene_root, "directory requests name scenes in (nothing outside it)")
         ->capture_default_str();
@@ -51,6 +55,13 @@ int main(int argc, char** argv)
     app.add_option("--max-primitives", so.limits.max_primitives,
                    "largest search budget a request may ask for")
         ->capture_default_str();
+    app.add_option("--cache-dir", cache_dir, "where navmeshes and SDFs are kept across restarts")
+        ->capture_default_str();
+    app.add_flag("--no-cache", no_cache, "keep derived scene data in memory only");
+    app.add_option("--sdf-resolution", ro.sdf_resolution,
+                   "SDF samples along an object's longest axis (0: no SDFs)")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 512));
     app.add_option("--torch-threads", torch_threads, "CPU threads per network call (0: cores / workers)")
         ->capture_default_str();
     app.add_option("--exit-after", exit_after, "exit after this many seconds (0: run until SIGTERM)")
@@ -72,7 +83,8 @@ int main(int argc, char** argv)
         const int cores = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
         inhabit::motion::PrimitiveModel::set_threads(torch_threads > 0 ? torch_threads
                                                                        : std::max(1, cores / so.workers));
-        is::SceneRegistry scenes(scene_root);
+        ro.cache_dir = no_cache ? std::filesystem::path() : std::filesystem::path(cache_dir);
+        is::SceneRegistry scenes(scene_root, ro);
         const is::Synthesizer synthesizer = is::Synthesizer::load(models);
         if (!synthesizer.has_locomotion()) {
             spdlog::warn(

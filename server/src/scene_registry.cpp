@@ -1,10 +1,13 @@
+#include <inhabit/geometry/navmesh_cache.hpp>
 #include <inhabit/geometry/scene_io.hpp>
+#include <inhabit/geometry/sdf_cache.hpp>
 #include <inhabit/server/scene_registry.hpp>
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cctype>
+#include <optional>
 #include <stdexcept>
 #include <system_error>
 #include <variant>
@@ -124,8 +127,36 @@ SceneLookup SceneRegistry::get(const std::string& scene_id)
             s->id = key;
             s->scene = file.extension() == ".json" ? geometry::load_manifest(file, root_)
                                                    : geometry::load_scene_file(file);
-            s->navmeshes =
-                geometry::build_scene_navmeshes(s->scene, options_.loose_radius, options_.tight_radius);
+            if (options_.cache_dir.empty()) {
+                s->navmeshes =
+                    geometry::build_scene_navmeshes(s->scene, options_.loose_radius, options_.tight_radius);
+            } else {
+                geometry::NavmeshCacheResult n = geometry::cached_scene_navmeshes(
+                    s->scene, options_.loose_radius, options_.tight_radius, options_.cache_dir / "navmesh");
+                s->navmeshes = std::move(n.navmeshes);
+                s->navmeshes_from_disk = n.loaded;
+            }
+            if (options_.sdf_resolution > 0) {
+                geometry::SdfOptions so;
+                so.resolution = options_.sdf_resolution;
+                so.threads = 1; // loads run beside synthesis; keep a core for it
+                std::optional<geometry::SdfCache> cache;
+                if (!options_.cache_dir.empty()) {
+                    cache.emplace(options_.cache_dir / "sdf");
+                }
+                for (const auto& o : s->scene.objects) {
+                    if (!o.interactable || o.mesh.empty()) {
+                        continue;
+                    }
+                    if (cache) {
+                        geometry::SdfCacheResult r = cache->get_or_build(o.mesh, so, o.id);
+                        s->sdfs_from_disk += r.status == geometry::SdfCacheStatus::loaded ? 1 : 0;
+                        s->sdfs.emplace(o.id, std::move(r.grid));
+                    } else {
+                        s->sdfs.emplace(o.id, geometry::build_sdf(o.mesh, so));
+                    }
+                }
+            }
             if (s->navmeshes.loose.empty()) {
                 throw std::runtime_error("the scene has no walkable floor for the loose navmesh");
             }

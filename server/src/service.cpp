@@ -350,8 +350,11 @@ std::vector<std::string> Service::preload(const std::vector<std::string>& ids)
     for (const auto& id : ids) {
         const SceneLookup l = scenes_.get(id);
         if (l.ok()) {
-            spdlog::info("preloaded scene '{}' ({} objects, {:.2f} s)", l.scene->id,
-                         l.scene->scene.objects.size(), l.scene->load_seconds);
+            spdlog::info(
+                "preloaded scene '{}': {} objects, {} SDFs in {:.2f} s (navmeshes {} the disk cache, {} "
+                "SDFs from it)",
+                l.scene->id, l.scene->scene.objects.size(), l.scene->sdfs.size(), l.scene->load_seconds,
+                l.scene->navmeshes_from_disk ? "from" : "built, now in", l.scene->sdfs_from_disk);
         } else {
             failures.push_back(fmt::format("{}: {}", id, l.message));
         }

@@ -184,3 +184,32 @@ TEST(Validate, AgainstTheScene)
 }
 
 } // namespace
+
+namespace {
+
+TEST(SceneRegistry, KeepsNavmeshesAndSdfsOnDiskAcrossRestarts)
+{
+    const fs::path cache =
+        fs::temp_directory_path() / ("inhabit-registry-cache-" + std::to_string(::getpid()));
+    fs::remove_all(cache);
+    is::RegistryOptions o;
+    o.cache_dir = cache;
+    o.sdf_resolution = 32;
+    const auto first = is::SceneRegistry(scenes_root, o).get("living_room.json");
+    ASSERT_TRUE(first.ok()) << first.message;
+    EXPECT_FALSE(first.scene->navmeshes_from_disk);
+    EXPECT_EQ(first.scene->sdfs.size(), 4u); // sofa, bed, chair, stool
+    EXPECT_TRUE(first.scene->sdfs.count("chair"));
+    // A new registry (a restarted server) reads what the first one wrote.
+    const auto second = is::SceneRegistry(scenes_root, o).get("living_room.json");
+    ASSERT_TRUE(second.ok());
+    EXPECT_TRUE(second.scene->navmeshes_from_disk);
+    EXPECT_EQ(second.scene->sdfs_from_disk, 4u);
+    EXPECT_EQ(second.scene->navmeshes.loose.triangles(), first.scene->navmeshes.loose.triangles());
+    const Eigen::Vector3f above_seat(4.6f, 2.45f, 0.9f);
+    EXPECT_FLOAT_EQ(second.scene->sdfs.at("chair").value(above_seat),
+                    first.scene->sdfs.at("chair").value(above_seat));
+    fs::remove_all(cache);
+}
+
+} // namespace

@@ -184,6 +184,11 @@ int main(int argc, char** argv)
             throw std::invalid_argument(
                 "give one of --motion FILE.bvh, --walk START:GOAL, --live REQUEST_ID");
         }
+        for (const auto& f : {out, glb, svg, png}) { // outputs may go to folders that do not exist yet
+            if (!f.empty() && fs::path(f).has_parent_path()) {
+                fs::create_directories(fs::path(f).parent_path());
+            }
+        }
         const fs::path sf(scene_file);
         const ig::Scene scene =
             sf.extension() == ".json" ? ig::load_manifest(sf, sf.parent_path()) : ig::load_scene_file(sf);

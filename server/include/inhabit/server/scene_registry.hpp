@@ -4,6 +4,7 @@
 // outside the root can be named.
 #include <inhabit/geometry/navmesh.hpp>
 #include <inhabit/geometry/scene.hpp>
+#include <inhabit/geometry/sdf.hpp>
 #include <inhabit/idl/Service.h>
 
 #include <chrono>
@@ -21,7 +22,11 @@ struct LoadedScene {
     std::string id;
     geometry::Scene scene;
     geometry::SceneNavmeshes navmeshes;
+    /// Signed distance fields of the objects a body can sit or lie on, by object id.
+    std::map<std::string, geometry::SdfGrid> sdfs;
     double load_seconds = 0;
+    bool navmeshes_from_disk = false; ///< read from the on-disk cache instead of built
+    std::size_t sdfs_from_disk = 0;
     /// What can be done on each object: "sit", "lie" (by category and the interactable flag until
     /// the geometric affordance finder lands).
     std::vector<std::string> affordances(const geometry::SceneObject& o) const;
@@ -33,6 +38,9 @@ struct LoadedScene {
 
 struct RegistryOptions {
     double loose_radius = 0.2, tight_radius = 0.05;
+    /// Where navmeshes (navmesh/) and SDFs (sdf/) are kept across restarts; empty: memory only.
+    std::filesystem::path cache_dir;
+    int sdf_resolution = 64; ///< samples along an object's longest axis; 0: no SDFs
 };
 
 /// A scene, or why not (code + a message a user can act on).
