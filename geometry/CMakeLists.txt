@@ -16,6 +16,7 @@ inhabit_library(inhabit_geometry
     src/sdf.cpp
     src/sdf_cache.cpp
     src/navmesh_cache.cpp
+    src/affordance.cpp
     src/atomic_file.cpp
     src/winding_number.cpp
   DEPS Eigen3::Eigen

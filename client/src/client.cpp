@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <unistd.h>
 
@@ -32,7 +33,39 @@ struct Client::Impl {
         std::string request_id; // empty: all
         Handlers handlers;
         std::shared_ptr<std::promise<msg::Status>> done; // resolved and dropped at the final status
+        /// Statuses written before this (ns since the epoch, the writer's clock) are old news: the
+        /// server keeps statuses for late readers, and a replay must not end at the original one.
+        std::int64_t not_before_ns = 0;
+        /// Frames and statuses travel on different topics and can overtake each other: the final
+        /// status waits (≤ 2 s) until the frames it counts have been handed on.
+        std::uint32_t frames_seen = 0;
+        std::optional<msg::Status> final_status;
+        std::chrono::steady_clock::time_point final_at{};
     };
+
+    // Resolves a watcher whose final status is in and whose frames are all here (or late by 2 s).
+    static bool settle(Watcher& w, bool force = false)
+    {
+        if (!w.done || !w.final_status) {
+            return false;
+        }
+        if (w.frames_seen < w.final_status->frames() && !force &&
+            std::chrono::steady_clock::now() - w.final_at < std::chrono::seconds(2)) {
+            return false;
+        }
+        w.done->set_value(*w.final_status);
+        return true;
+    }
+    void erase_settled(bool expire)
+    {
+        for (auto it = watchers.begin(); it != watchers.end();) {
+            it = (it->second.final_status &&
+                  settle(it->second, expire && std::chrono::steady_clock::now() - it->second.final_at >=
+                                                   std::chrono::seconds(2)))
+                     ? watchers.erase(it)
+                     : std::next(it);
+        }
+    }
 
     explicit Impl(ClientOptions o)
         : options(std::move(o)), id(options.client_id.empty() ? default_client_id() : options.client_id),
@@ -49,28 +82,27 @@ struct Client::Impl {
                     scene_waiters.erase(it);
                 }
             });
-        status = participant->reader<msg::Status>([this](const msg::Status& s, const dds::fdds::SampleInfo&) {
+        status = participant->reader<msg::Status>([this](const msg::Status& s,
+                                                         const dds::fdds::SampleInfo& info) {
+            const std::int64_t written = info.source_timestamp.to_ns();
             const std::lock_guard lock(mutex);
             if (last.size() > 4096) {
                 last.clear(); // statuses of long-gone requests; the server keeps the recent ones too
             }
             last[s.request_id()] = s;
-            std::vector<std::uint64_t> finished;
             for (auto& [key, w] : watchers) {
-                if (!w.request_id.empty() && w.request_id != s.request_id()) {
+                if ((!w.request_id.empty() && w.request_id != s.request_id()) || written < w.not_before_ns) {
                     continue;
                 }
                 if (w.handlers.on_status) {
                     w.handlers.on_status(s);
                 }
-                if (w.done && terminal(s.state())) {
-                    w.done->set_value(s);
-                    finished.push_back(key);
+                if (w.done && terminal(s.state()) && !w.final_status) {
+                    w.final_status = s;
+                    w.final_at = std::chrono::steady_clock::now();
                 }
             }
-            for (const auto k : finished) {
-                watchers.erase(k);
-            }
+            erase_settled(false);
         });
         skeleton = participant->reader<msg::SkeletonDescription>(
             [this](const msg::SkeletonDescription& s, const dds::fdds::SampleInfo&) {
@@ -84,16 +116,25 @@ struct Client::Impl {
         frames = participant->reader<msg::MotionFrame>(
             [this](const msg::MotionFrame& f, const dds::fdds::SampleInfo&) {
                 const std::lock_guard lock(mutex);
+                bool settled = false;
                 for (auto& [key, w] : watchers) {
-                    if ((w.request_id.empty() || w.request_id == f.request_id()) && w.handlers.on_frame) {
-                        w.handlers.on_frame(f);
+                    if (w.request_id.empty() || w.request_id == f.request_id()) {
+                        if (w.handlers.on_frame) {
+                            w.handlers.on_frame(f);
+                        }
+                        ++w.frames_seen;
+                        settled = settled || (w.final_status && w.frames_seen >= w.final_status->frames());
                     }
+                }
+                if (settled) {
+                    erase_settled(false);
                 }
             });
         heartbeat = participant->reader<msg::Heartbeat>(
             [this](const msg::Heartbeat& h, const dds::fdds::SampleInfo&) {
                 const std::lock_guard lock(mutex);
                 latest_heartbeat = h;
+                erase_settled(true); // once a second: final statuses whose frames never came
             });
     }
 
@@ -106,8 +147,14 @@ struct Client::Impl {
         }
     }
 
-    std::uint64_t add(Watcher w)
+    std::uint64_t add(std::string request_id, Handlers handlers,
+                      std::shared_ptr<std::promise<msg::Status>> done, std::int64_t not_before_ns)
     {
+        Watcher w;
+        w.request_id = std::move(request_id);
+        w.handlers = std::move(handlers);
+        w.done = std::move(done);
+        w.not_before_ns = not_before_ns;
         const std::lock_guard lock(mutex);
         const std::uint64_t key = next_key++;
         watchers.emplace(key, std::move(w));
@@ -202,7 +249,7 @@ std::future<msg::Status> Client::synthesize(msg::SynthesisRequest request, Handl
     }
     auto done = std::make_shared<std::promise<msg::Status>>();
     std::future<msg::Status> f = done->get_future();
-    impl_->add({request.request_id(), std::move(h), done}); // before sending: nothing is missed
+    impl_->add(request.request_id(), std::move(h), done, 0); // before sending: nothing is missed
     if (!impl_->synthesis.write(request)) {
         throw ClientError("the synthesis request could not be sent");
     }
@@ -211,7 +258,7 @@ std::future<msg::Status> Client::synthesize(msg::SynthesisRequest request, Handl
 
 Watch Client::watch(const std::string& request_id, Handlers h)
 {
-    const std::uint64_t key = impl_->add({request_id, std::move(h), nullptr});
+    const std::uint64_t key = impl_->add(request_id, std::move(h), nullptr, 0);
     Impl* impl = impl_.get();
     return Watch([impl, key] {
         const std::lock_guard lock(impl->mutex);
@@ -243,7 +290,10 @@ std::future<msg::Status> Client::replay(const std::string& request_id, Handlers 
 {
     auto done = std::make_shared<std::promise<msg::Status>>();
     std::future<msg::Status> f = done->get_future();
-    impl_->add({request_id, std::move(h), done});
+    const auto now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                         std::chrono::system_clock::now().time_since_epoch())
+                         .count();
+    impl_->add(request_id, std::move(h), done, now - 1'000'000); // 1 ms of slack for clock reading
     msg::ReplayRequest r;
     r.api_version(msg::CURRENT_API);
     r.request_id(request_id);

@@ -71,14 +71,15 @@ std::variant<fs::path, SceneLookup> resolve(const fs::path& root, const std::str
 
 std::vector<std::string> LoadedScene::affordances(const geometry::SceneObject& o) const
 {
-    using geometry::Category;
     std::vector<std::string> a;
-    if (!o.interactable) {
+    const auto it = found.find(o.id);
+    if (!o.interactable || it == found.end()) {
         return a;
     }
-    a.emplace_back("sit");
-    if (o.category == Category::sofa || o.category == Category::bed || o.category == Category::bench) {
-        a.emplace_back("lie");
+    for (const auto action : {geometry::Action::sit, geometry::Action::lie}) {
+        if (it->second.can(action)) {
+            a.emplace_back(geometry::to_string(action));
+        }
     }
     return a;
 }
@@ -135,6 +136,11 @@ SceneLookup SceneRegistry::get(const std::string& scene_id)
                     s->scene, options_.loose_radius, options_.tight_radius, options_.cache_dir / "navmesh");
                 s->navmeshes = std::move(n.navmeshes);
                 s->navmeshes_from_disk = n.loaded;
+            }
+            for (const auto& o : s->scene.objects) {
+                if (o.interactable) {
+                    s->found.emplace(o.id, geometry::find_affordances(o.mesh));
+                }
             }
             if (options_.sdf_resolution > 0) {
                 geometry::SdfOptions so;

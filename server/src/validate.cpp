@@ -134,10 +134,14 @@ std::optional<Rejection> validate_in_scene(const msg::SynthesisRequest& r, const
             const auto aff = s.affordances(*o);
             const char* need = t.kind() == msg::SIT_ON ? "sit" : t.kind() == msg::LIE_ON ? "lie" : nullptr;
             if (need != nullptr && std::find(aff.begin(), aff.end(), need) == aff.end()) {
+                std::string why = o->interactable ? "" : " (it is not marked interactable in the scene)";
+                if (const auto f = s.found.find(o->id); f != s.found.end()) {
+                    why = "; " + (t.kind() == msg::SIT_ON ? f->second.sit_reason : f->second.lie_reason);
+                }
                 return Rejection{msg::NOT_AFFORDED,
-                                 fmt::format("{}: '{}' ({}) cannot be {} on", where, o->id,
+                                 fmt::format("{}: '{}' ({}) cannot be {} on{}", where, o->id,
                                              geometry::to_string(o->category),
-                                             t.kind() == msg::SIT_ON ? "sat" : "lain"),
+                                             t.kind() == msg::SIT_ON ? "sat" : "lain", why),
                                  std::nullopt};
             }
         }

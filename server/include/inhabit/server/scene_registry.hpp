@@ -2,6 +2,7 @@
 // The server's scenes: requests name a scene by a path relative to the scene root; each scene is
 // loaded and its navmeshes built once, then shared by every request (thread-safe). Nothing
 // outside the root can be named.
+#include <inhabit/geometry/affordance.hpp>
 #include <inhabit/geometry/navmesh.hpp>
 #include <inhabit/geometry/scene.hpp>
 #include <inhabit/geometry/sdf.hpp>
@@ -27,8 +28,9 @@ struct LoadedScene {
     double load_seconds = 0;
     bool navmeshes_from_disk = false; ///< read from the on-disk cache instead of built
     std::size_t sdfs_from_disk = 0;
-    /// What can be done on each object: "sit", "lie" (by category and the interactable flag until
-    /// the geometric affordance finder lands).
+    /// Where a body can sit or lie on each interactable object, from its geometry (found at load).
+    std::map<std::string, geometry::Affordances> found;
+    /// What can be done on an object: "sit", "lie" (interactable objects only).
     std::vector<std::string> affordances(const geometry::SceneObject& o) const;
     const geometry::SceneObject* find(const std::string& object_id) const { return scene.find(object_id); }
     /// Where a body walking to the object stops: the walkable point (loose navmesh) closest to the
