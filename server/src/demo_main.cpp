@@ -8,6 +8,7 @@
 // tasks and writing the frames as they stream in.
 #include <inhabit/client/client.hpp>
 #include <inhabit/client/recording.hpp>
+#include <inhabit/geometry/affordance.hpp>
 #include <inhabit/geometry/navmesh.hpp>
 #include <inhabit/geometry/navmesh_cache.hpp>
 #include <inhabit/geometry/path.hpp>
@@ -141,6 +142,25 @@ void walk_path(const std::filesystem::path& primitives_file, const std::filesyst
     for (const auto& p : w.waypoints) {
         path.emplace_back(p.head<2>());
     }
+    // Where a body could sit or lie (the pelvis of each place the affordance finder offers).
+    std::vector<Eigen::Vector3d> goals;
+    fmt::print("Affordances (from each interactable object's geometry):\n");
+    for (const auto& o : scene.objects) {
+        if (!o.interactable) {
+            continue;
+        }
+        const ig::Affordances a = ig::find_affordances(o.mesh);
+        for (const auto* list : {&a.sit, &a.lie}) {
+            for (const auto& g : *list) {
+                goals.push_back(g.pelvis + Eigen::Vector3d(0, 0, 0.1)); // pelvis rests 10 cm over the surface
+            }
+        }
+        fmt::print("  {:14} sit: {} place(s){}; lie: {}\n", o.id, a.sit.size(),
+                   a.sit.empty() ? ""
+                                 : fmt::format(" at {:.2f} m{}", a.sit.front().surface_height,
+                                               a.sit.front().backrest ? ", with a backrest" : ""),
+                   a.lie.empty() ? "no (" + a.lie_reason + ")" : fmt::format("{} way(s)", a.lie.size()));
+    }
     const std::filesystem::path page = std::filesystem::path(bvh).replace_filename("inhabit-demo-view.html");
     inhabit::viewer::write_viewer(
         page, {fmt::format("{}: walk from the door, {:.1f} s", scene.name, w.motion.duration()),
@@ -148,7 +168,7 @@ void walk_path(const std::filesystem::path& primitives_file, const std::filesyst
                &nav,
                path,
                w.waypoints,
-               {},
+               goals,
                &body,
                &w.motion,
                {}});

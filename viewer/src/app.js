@@ -88,7 +88,7 @@ layer('path', pathGroup);
 layer('trajectory', L.trajectory && L.trajectory.length > 1 ? polyline(L.trajectory, 0x7048e8, 0.035) : new THREE.Group());
 const goals = new THREE.Group();
 for (const g of L.goals || []) { // goal bodies: markers of where a body ends a task
-  const m = new THREE.Mesh(new THREE.SphereGeometry(0.03, 8, 6), new THREE.MeshBasicMaterial({ color: 0x0b7285 }));
+  const m = new THREE.Mesh(new THREE.SphereGeometry(0.06, 12, 8), new THREE.MeshBasicMaterial({ color: 0x0b7285 }));
   m.position.set(g[0], g[1], g[2]);
   goals.add(m);
 }
