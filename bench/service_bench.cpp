@@ -272,6 +272,30 @@ int main(int argc, char** argv)
                service.counts().kept_results, rss_scenes, rss_scenes / rss_server);
     dds.stop_listening();
     service.shutdown();
+
+    // 4: loading the 4 scenes with the disk cache cold (build navmeshes and SDFs, write them) and
+    // warm (a restarted server reads them).
+    const fs::path cache = root / "cache";
+    is::RegistryOptions ro;
+    ro.cache_dir = cache;
+    double cold = 0, warm = 0;
+    for (double* total : {&cold, &warm}) {
+        is::SceneRegistry reg(root, ro);
+        const auto t0 = Clock::now();
+        for (const char* id : {"living_room.json", "room_0.glb", "room_1.glb", "room_2.glb"}) {
+            if (!reg.get(id).ok()) {
+                fmt::print(stderr, "could not load {}\n", id);
+                return 1;
+            }
+        }
+        *total = std::chrono::duration<double>(Clock::now() - t0).count();
+    }
+    fmt::print("\nLoading the 4 scenes (navmeshes + SDFs at {}³ of every interactable object):\n\n",
+               ro.sdf_resolution);
+    fmt::print(
+        "| disk cache | seconds | / cold |\n|---|---:|---:|\n| cold (built and written) | {:.2f} | 1.00 |\n"
+        "| warm (read back, as after a restart) | {:.2f} | {:.2f} |\n",
+        cold, warm, warm / cold);
     fs::remove_all(root);
     return 0;
 }
