@@ -12,6 +12,7 @@ inhabit_library(inhabit_motion
     src/foot_lock.cpp
     src/topdown.cpp
     src/gltf.cpp
+    src/goal_body.cpp
     src/policy.cpp
     src/locomotion.cpp
     src/locomotion_train.cpp

@@ -18,6 +18,7 @@
 #include <inhabit/motion/body.hpp>
 #include <inhabit/motion/bvh.hpp>
 #include <inhabit/motion/gltf.hpp>
+#include <inhabit/motion/goal_body.hpp>
 #include <inhabit/motion/locomotion.hpp>
 #include <inhabit/motion/primitives.hpp>
 #include <inhabit/motion/retarget.hpp>
@@ -276,6 +277,43 @@ inhabit::motion::Pose pose_body(const ig::Scene& scene, const std::vector<Object
     return pose;
 }
 
+// Goal bodies: where a body ends sitting or lying on each interactable object, settled on its SDF;
+// written as a viewer page that holds each one for a second.
+void goal_bodies(const ig::Scene& scene, const ig::SceneNavmeshes& nav, const std::vector<ObjectSdf>& sdfs,
+                 const std::filesystem::path& out_dir)
+{
+    namespace im = inhabit::motion;
+    const im::BodyModel body;
+    im::Motion holds;
+    fmt::print("Goal bodies (seated / lying poses settled on each object's SDF):\n");
+    for (const auto& o : sdfs) {
+        const ig::SceneObject* obj = scene.find(o.id);
+        const ig::Affordances a = ig::find_affordances(obj->mesh);
+        for (const auto action : {ig::Action::sit, ig::Action::lie}) {
+            const auto goals = im::goal_bodies(body, a, o.grid, action, {2, 0.005});
+            if (goals.empty()) {
+                continue;
+            }
+            const im::GoalBody& g = goals.front();
+            fmt::print("  {:14} {}: pelvis ({:.2f}, {:.2f}, {:.2f}), deepest vertex {:.1f} cm in, seat gap "
+                       "{:.1f} cm, "
+                       "score {:.2f}\n",
+                       o.id, ig::to_string(action), g.pose.root.x(), g.pose.root.y(), g.pose.root.z(),
+                       100 * g.penetration, 100 * g.gap, g.score);
+            for (int k = 0; k < 40; ++k) {
+                holds.frames.push_back(g.pose);
+            }
+        }
+    }
+    if (holds.frames.empty()) {
+        return;
+    }
+    const std::filesystem::path page = out_dir / "inhabit-demo-goals.html";
+    inhabit::viewer::write_viewer(
+        page, {fmt::format("{}: goal bodies", scene.name), &scene, &nav, {}, {}, {}, &body, &holds, {}});
+    fmt::print("  {} (each goal body for a second)\n", page.string());
+}
+
 // Step 7: inhabitd in its own process on a private DDS domain, this program as its client.
 bool run_service(const char* argv0, const std::filesystem::path& scene_file,
                  const std::filesystem::path& models, int domain, const std::filesystem::path& out_dir)
@@ -452,6 +490,7 @@ int run(const std::filesystem::path& scene_file, double loose_radius, double tig
     walk_path(model_file, std::filesystem::path(model_file).replace_filename("policy_locomotion.pt"), scene,
               nav, standing, goal, std::filesystem::path(body_file).replace_filename("inhabit-demo-walk.bvh"),
               sdfs);
+    goal_bodies(scene, nav, sdfs, std::filesystem::absolute(body_file).parent_path());
     bool service_ok = true;
     if (service_domain >= 0) {
         service_ok = run_service(argv0, scene_file, std::filesystem::path(model_file).parent_path(),
