@@ -13,6 +13,7 @@ inhabit_library(inhabit_motion
     src/topdown.cpp
     src/gltf.cpp
     src/goal_body.cpp
+    src/interaction.cpp
     src/policy.cpp
     src/locomotion.cpp
     src/locomotion_train.cpp
