@@ -86,6 +86,16 @@ std::vector<std::string> LoadedScene::affordances(const geometry::SceneObject& o
 
 Eigen::Vector2d LoadedScene::approach(const geometry::SceneObject& o) const
 {
+    // In front of the best place to sit (or lie), where a body turns to sit down (reference §7.2
+    // places locomotion targets before the goal body); else beside the object.
+    if (const auto it = found.find(o.id); it != found.end()) {
+        const auto& places = !it->second.sit.empty() ? it->second.sit : it->second.lie;
+        if (!places.empty()) {
+            const geometry::Affordance& a = places.front();
+            const Eigen::Vector2d front = a.pelvis.head<2>() + 0.7 * a.facing;
+            return navmeshes.loose.closest_point(front).point;
+        }
+    }
     const geometry::AABB b = o.mesh.bounds();
     return navmeshes.loose.closest_point(((b.min + b.max) / 2).head<2>()).point;
 }

@@ -33,8 +33,8 @@ struct LoadedScene {
     /// What can be done on an object: "sit", "lie" (interactable objects only).
     std::vector<std::string> affordances(const geometry::SceneObject& o) const;
     const geometry::SceneObject* find(const std::string& object_id) const { return scene.find(object_id); }
-    /// Where a body walking to the object stops: the walkable point (loose navmesh) closest to the
-    /// centre of its footprint.
+    /// Where a body walking to the object stops: 0.7 m in front of its best seat (or lying place),
+    /// or else the walkable point closest to the centre of its footprint (on the loose navmesh).
     Eigen::Vector2d approach(const geometry::SceneObject& o) const;
 };
 
