@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include <csignal>
+#include <fstream>
 #include <httplib.h>
 #include <mutex>
 #include <thread>
@@ -148,6 +149,51 @@ int serve_live(const std::string& page, const std::string& request_id, int domai
     return 0;
 }
 
+// The JSON Lines an `inhabit watch --jsonl` or `inhabit synth --jsonl` wrote: skeleton, frames, status.
+im::Motion read_jsonl(const fs::path& file)
+{
+    std::ifstream in(file);
+    if (!in) {
+        throw std::runtime_error("cannot read " + file.string());
+    }
+    im::Motion m;
+    std::string line;
+    int n = 0;
+    while (std::getline(in, line)) {
+        ++n;
+        if (line.empty()) {
+            continue;
+        }
+        const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+        if (j.is_discarded()) {
+            throw std::runtime_error(fmt::format("{}:{}: not JSON", file.string(), n));
+        }
+        if (j.contains("skeleton")) {
+            m.fps = j["skeleton"].value("fps", 40.0);
+        } else if (j.contains("frame")) {
+            const auto& f = j["frame"];
+            const auto r = f.at("root_position").get<std::vector<double>>();
+            const auto q = f.at("joint_rotations_wxyz").get<std::vector<std::vector<double>>>();
+            if (r.size() != 3 || q.size() != static_cast<std::size_t>(im::kNumJoints)) {
+                throw std::runtime_error(
+                    fmt::format("{}:{}: a frame needs a root and 22 rotations", file.string(), n));
+            }
+            im::Pose p;
+            p.root = Eigen::Vector3d(r[0], r[1], r[2]);
+            for (int k = 0; k < im::kNumJoints; ++k) {
+                const auto& w = q[static_cast<std::size_t>(k)];
+                p.local[static_cast<std::size_t>(k)] =
+                    Eigen::Quaterniond(w.at(0), w.at(1), w.at(2), w.at(3)).normalized();
+            }
+            m.frames.push_back(p);
+        }
+    }
+    if (m.frames.empty()) {
+        throw std::runtime_error(file.string() + " has no frames");
+    }
+    return m;
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -157,7 +203,8 @@ int main(int argc, char** argv)
     std::string models = INHABIT_SOURCE_MODELS_DIR;
     std::uint64_t seed = 1;
     app.add_option("--scene", scene_file, "scene manifest (.json) or room file")->required();
-    app.add_option("--motion", motion_file, "BVH of the canonical body");
+    app.add_option("--motion", motion_file,
+                   "BVH of the canonical body, or the .jsonl an inhabit client wrote");
     app.add_option("--walk", walk, "synthesize a walk START:GOAL (x,y:x,y) instead");
     app.add_option("--models", models, "folder with the locomotion models (for --walk)")
         ->capture_default_str();
@@ -238,7 +285,9 @@ int main(int argc, char** argv)
                                              "/frames"};
             return serve_live(inhabit::viewer::viewer_html(page), live, domain, ros2, bind, port);
         } else {
-            motion = im::bvh_to_motion(im::read_bvh(motion_file));
+            motion = fs::path(motion_file).extension() == ".jsonl"
+                         ? read_jsonl(motion_file)
+                         : im::bvh_to_motion(im::read_bvh(motion_file));
         }
         inhabit::viewer::write_viewer(
             out, {title.empty() ? scene.name : title, &scene, &nav, path, waypoints, {}, &body, &motion, {}});
