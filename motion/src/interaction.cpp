@@ -5,11 +5,12 @@
 #include <cmath>
 #include <limits>
 
+#include "foot_terms.hpp"
+
 namespace inhabit::motion {
 
 namespace {
 
-constexpr float kFrameDt = 1.0f / 40.0f;
 constexpr double kSmplxVertices = 10475.0;
 
 } // namespace
@@ -79,30 +80,13 @@ InteractionRewards interaction_rewards(const PrimitiveGeometry& p, std::span<con
         throw MotionError(
             "interaction rewards: a primitive needs ≥ 3 frames of 67 markers and a goal body's 67");
     }
-    const auto& feet = foot_markers();
     auto marker = [&](Eigen::Index t, int i) { return Eigen::Vector3f(p.markers.row(t).segment<3>(3 * i)); };
     InteractionRewards r;
 
     // Foot contact (reference §3.1's floor × skate, the speed in xy only: a foot lifted to sit is fine).
-    double floor_err = 0.0;
-    for (Eigen::Index t = 0; t < frames; ++t) {
-        float lowest = std::numeric_limits<float>::max();
-        for (const int f : feet) {
-            lowest = std::min(lowest, marker(t, f).z() + p.origin_height);
-        }
-        floor_err += std::abs(lowest - w.foot_height);
-    }
-    r.floor = std::exp(-floor_err / static_cast<double>(frames));
-    double skate = 0.0;
-    for (Eigen::Index t = 1; t + 1 < frames; ++t) {
-        float slowest = std::numeric_limits<float>::max();
-        for (const int f : feet) {
-            slowest =
-                std::min(slowest, (marker(t + 1, f) - marker(t - 1, f)).head<2>().norm() / (2.0f * kFrameDt));
-        }
-        skate += std::max(slowest - 0.075f, 0.0f);
-    }
-    r.skate = std::exp(-skate / static_cast<double>(frames - 2));
+    const detail::FootTerms feet_terms = detail::foot_terms(p, w.foot_height, true);
+    r.floor = feet_terms.floor;
+    r.skate = feet_terms.skate;
     r.contact_feet = r.floor * r.skate;
 
     // Goal markers: the closest the primitive gets, as a mean over the 67 markers.

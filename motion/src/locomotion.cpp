@@ -10,6 +10,7 @@
 #include <numeric>
 #include <random>
 
+#include "foot_terms.hpp"
 #include "locomotion_step.hpp"
 #include "seed.hpp"
 
@@ -50,6 +51,40 @@ void locomotion_state(std::span<const float> seed_markers, int seed_frames, cons
     std::copy(map.begin(), map.end(), out.begin() + kLocomotionBodyFeatures);
 }
 
+namespace detail {
+
+FootTerms foot_terms(const PrimitiveGeometry& p, double foot_height, bool xy_speed)
+{
+    const Eigen::Index frames = p.markers.rows();
+    const auto& feet = foot_markers();
+    auto marker = [&](Eigen::Index t, int i) { return Eigen::Vector3f(p.markers.row(t).segment<3>(3 * i)); };
+    FootTerms r;
+    // Feet on the floor (world height of the lowest foot marker against its resting height).
+    double floor_err = 0.0;
+    for (Eigen::Index t = 0; t < frames; ++t) {
+        float lowest = std::numeric_limits<float>::max();
+        for (const int f : feet) {
+            lowest = std::min(lowest, marker(t, f).z() + p.origin_height);
+        }
+        floor_err += std::abs(lowest - foot_height);
+    }
+    r.floor = std::exp(-floor_err / static_cast<double>(frames));
+    // No skating: the slowest foot marker should be still (central differences, frames 1..T−2).
+    double skate = 0.0;
+    for (Eigen::Index t = 1; t + 1 < frames; ++t) {
+        float slowest = std::numeric_limits<float>::max();
+        for (const int f : feet) {
+            const Eigen::Vector3f d = marker(t + 1, f) - marker(t - 1, f);
+            slowest = std::min(slowest, (xy_speed ? d.head<2>().norm() : d.norm()) / (2.0f * kFrameDt));
+        }
+        skate += std::max(slowest - 0.075f, 0.0f);
+    }
+    r.skate = std::exp(-skate / static_cast<double>(frames - 2));
+    return r;
+}
+
+} // namespace detail
+
 LocomotionRewards locomotion_rewards(const PrimitiveGeometry& p, const Eigen::Vector3f& target,
                                      std::span<const float> map, std::span<const float> latent,
                                      const LocomotionRewardWeights& w)
@@ -63,27 +98,9 @@ LocomotionRewards locomotion_rewards(const PrimitiveGeometry& p, const Eigen::Ve
     auto marker = [&](Eigen::Index t, int i) { return Eigen::Vector3f(p.markers.row(t).segment<3>(3 * i)); };
     LocomotionRewards r;
 
-    // Feet on the floor (world height of the lowest foot marker against its resting height).
-    double floor_err = 0.0;
-    for (Eigen::Index t = 0; t < frames; ++t) {
-        float lowest = std::numeric_limits<float>::max();
-        for (const int f : feet) {
-            lowest = std::min(lowest, marker(t, f).z() + p.origin_height);
-        }
-        floor_err += std::abs(lowest - w.foot_height);
-    }
-    r.floor = std::exp(-floor_err / static_cast<double>(frames));
-
-    // No skating: the slowest foot marker should be still (central differences, frames 1..T−2).
-    double skate = 0.0;
-    for (Eigen::Index t = 1; t + 1 < frames; ++t) {
-        float slowest = std::numeric_limits<float>::max();
-        for (const int f : feet) {
-            slowest = std::min(slowest, (marker(t + 1, f) - marker(t - 1, f)).norm() / (2.0f * kFrameDt));
-        }
-        skate += std::max(slowest - 0.075f, 0.0f);
-    }
-    r.skate = std::exp(-skate / static_cast<double>(frames - 2));
+    const detail::FootTerms feet_terms = detail::foot_terms(p, w.foot_height, false);
+    r.floor = feet_terms.floor;
+    r.skate = feet_terms.skate;
 
     // Latent typicality under N(0, I).
     if (!latent.empty()) {
