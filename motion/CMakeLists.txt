@@ -16,7 +16,12 @@ inhabit_library(inhabit_motion
     src/interaction.cpp
     src/policy.cpp
     src/locomotion.cpp
+    src/ppo_rollout.cpp
     src/locomotion_train.cpp
+    src/interaction_train.cpp
+    src/interaction_search.cpp
+    src/sequence.cpp
+    src/interaction_eval.cpp
     src/locomotion_eval.cpp
   DEPS inhabit_geometry Eigen3::Eigen
   PRIVATE_DEPS fmt::fmt nlohmann_json::nlohmann_json ${TORCH_LIBRARIES})

@@ -386,6 +386,10 @@ MocapDataset build_dataset(const fs::path& folder, const DatasetOptions& options
 
 void write_dataset(const fs::path& file, const MocapDataset& data)
 {
+    if (file.has_parent_path()) {
+        std::error_code ec; // a folder that cannot be made shows as the write error below
+        fs::create_directories(file.parent_path(), ec);
+    }
     nlohmann::json meta;
     meta["fps"] = data.fps;
     meta["body"] = {{"height", data.body.height}, {"build", data.body.build}};

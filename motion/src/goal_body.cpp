@@ -1,8 +1,15 @@
+#include <inhabit/geometry/atomic_file.hpp>
+#include <inhabit/motion/dataset.hpp>
+#include <inhabit/motion/error.hpp>
 #include <inhabit/motion/goal_body.hpp>
 #include <inhabit/motion/locomotion.hpp>
 
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <numbers>
 
 namespace inhabit::motion {
@@ -47,8 +54,29 @@ double yaw_of(const Eigen::Vector2d& facing)
 
 } // namespace
 
-Pose seated_pose(const Skeleton& s, const Eigen::Vector3d& pelvis, const Eigen::Vector2d& facing, double knee)
+namespace {
+
+// A template (root at the origin, heading +y) turned to `yaw` and moved to `pelvis`.
+Pose placed(const Pose& t, const Eigen::Vector3d& pelvis, double yaw)
 {
+    Pose p = t;
+    p.local[0] = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) * t.local[0];
+    p.root = pelvis;
+    return p;
+}
+
+} // namespace
+
+Pose seated_pose(const Skeleton& s, const Eigen::Vector3d& pelvis, const Eigen::Vector2d& facing, double knee,
+                 const Pose* pose)
+{
+    if (pose != nullptr) {
+        Pose p = placed(*pose, pelvis, yaw_of(facing));
+        for (const Joint j : {Joint::left_knee, Joint::right_knee}) {
+            p.local[static_cast<std::size_t>(index(j))] = Eigen::AngleAxisd(-knee, Eigen::Vector3d::UnitX());
+        }
+        return p;
+    }
     Pose p = standing_pose(s, pelvis.x(), pelvis.y(), yaw_of(facing));
     p.root = pelvis;
     const Eigen::Quaterniond hip(
@@ -69,8 +97,12 @@ Pose seated_pose(const Skeleton& s, const Eigen::Vector3d& pelvis, const Eigen::
     return p;
 }
 
-Pose lying_pose(const Skeleton& s, const Eigen::Vector3d& pelvis, const Eigen::Vector2d& head)
+Pose lying_pose(const Skeleton& s, const Eigen::Vector3d& pelvis, const Eigen::Vector2d& head,
+                const Pose* pose)
 {
+    if (pose != nullptr) {
+        return placed(*pose, pelvis, yaw_of(head));
+    }
     Pose p = standing_pose(s, 0, 0, 0);
     // Rest axes (right, forward, up) → world (forward × head, up, head): on the back, face up.
     const Eigen::Vector3d h(head.x(), head.y(), 0), chest = Eigen::Vector3d::UnitZ();
@@ -90,15 +122,29 @@ std::vector<GoalBody> goal_bodies(const BodyModel& body, const geometry::Afforda
     const Skeleton& s = body.skeleton();
     std::vector<GoalBody> out;
     const auto& places = action == geometry::Action::sit ? a.sit : a.lie;
-    for (const geometry::Affordance& aff : places) {
-        if (static_cast<int>(out.size()) >= o.max_goals) {
-            break;
+    std::vector<const Pose*> templates;
+    if (o.poses != nullptr) {
+        for (const Pose& t : action == geometry::Action::sit ? o.poses->sit : o.poses->lie) {
+            templates.push_back(&t);
         }
+    }
+    if (templates.empty()) {
+        templates.push_back(nullptr); // the built pose
+    }
+    // Every place with every template, the best max_goals kept.
+    std::vector<std::pair<const geometry::Affordance*, const Pose*>> combos;
+    for (std::size_t k = 0; k < places.size() && static_cast<int>(k) < o.max_goals; ++k) {
+        for (const Pose* t : templates) {
+            combos.emplace_back(&places[k], t);
+        }
+    }
+    for (const auto& [aff_ptr, tmpl] : combos) {
+        const geometry::Affordance& aff = *aff_ptr;
         // While settling, the shins point forward (knees at 35°) so the feet cannot reach the floor
         // before the seat does; the knees are set for the floor afterwards.
         const auto make = [&](const Eigen::Vector3d& pelvis) {
-            return action == geometry::Action::sit ? seated_pose(s, pelvis, aff.facing, 0.6)
-                                                   : lying_pose(s, pelvis, aff.facing);
+            return action == geometry::Action::sit ? seated_pose(s, pelvis, aff.facing, 0.6, tmpl)
+                                                   : lying_pose(s, pelvis, aff.facing, tmpl);
         };
         // Lower from well above the surface until the contact vertices touch it.
         // Seated: start over the middle of the seat (the buttocks reach ~10 cm behind the hip joints
@@ -139,7 +185,7 @@ std::vector<GoalBody> goal_bodies(const BodyModel& body, const geometry::Afforda
             // On a deep sofa the legs rest along the cushion; on a chair the feet reach the floor.
             double best = std::numbers::pi / 2, best_err = std::numeric_limits<double>::max();
             for (double knee = 0.1; knee <= 2.0; knee += 0.05) {
-                const Pose q = seated_pose(s, pelvis, aff.facing, knee);
+                const Pose q = seated_pose(s, pelvis, aff.facing, knee, tmpl);
                 const Eigen::Matrix3Xd v = body.vertices(body.joints(q));
                 const double low = v.row(2).minCoeff();
                 const Fit fq = fit(body, q, sdf, action);
@@ -149,7 +195,7 @@ std::vector<GoalBody> goal_bodies(const BodyModel& body, const geometry::Afforda
                     best = knee;
                 }
             }
-            g.pose = seated_pose(s, pelvis, aff.facing, best);
+            g.pose = seated_pose(s, pelvis, aff.facing, best, tmpl);
             f = fit(body, g.pose, sdf, action);
         }
         g.penetration = f.penetration;
@@ -160,6 +206,130 @@ std::vector<GoalBody> goal_bodies(const BodyModel& body, const geometry::Afforda
     }
     std::stable_sort(out.begin(), out.end(),
                      [](const GoalBody& x, const GoalBody& y) { return x.score > y.score; });
+    if (static_cast<int>(out.size()) > o.max_goals) {
+        out.resize(static_cast<std::size_t>(o.max_goals));
+    }
+    return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Goal poses from motion capture
+
+GoalPoses extract_goal_poses(const MocapDataset& data, const BodyModel& body)
+{
+    GoalPoses out;
+    const WindowSet& w = data.primitives;
+    for (std::size_t c = 0; c < data.clips.size(); ++c) {
+        const ClipInfo& clip = data.clips[c];
+        const bool sit = (clip.tags & label::sit) != 0, lie = (clip.tags & label::lie) != 0;
+        if (!clip.variant.empty() || (!sit && !lie)) {
+            continue;
+        }
+        double lowest = std::numeric_limits<double>::max();
+        Pose best;
+        for (std::size_t k = 0; k < w.size(); ++k) {
+            if (w.windows[k].clip != static_cast<int>(c)) {
+                continue;
+            }
+            for (int f = 0; f < w.length; ++f) {
+                const Pose p = w.world_pose(k, f);
+                if (p.root.z() < lowest) {
+                    lowest = p.root.z();
+                    best = p;
+                }
+            }
+        }
+        if (lowest == std::numeric_limits<double>::max()) {
+            continue;
+        }
+        const JointTransforms j = body.joints(best);
+        const Eigen::Vector3d spine = j.position[static_cast<std::size_t>(index(Joint::neck))] -
+                                      j.position[static_cast<std::size_t>(index(Joint::pelvis))];
+        const double up = spine.normalized().z();
+        Eigen::Vector2d heading;
+        if (lie && up < std::sqrt(0.5)) {
+            heading = spine.head<2>(); // feet → head
+        } else if (sit && up > 0.7 && lowest > 0.3 && lowest < 0.75) {
+            heading = BodyFrame::from_joints(j).rotation.col(1).head<2>();
+        } else {
+            continue;
+        }
+        if (heading.norm() < 1e-6) {
+            continue;
+        }
+        Pose t = best;
+        t.local[0] =
+            Eigen::Quaterniond(Eigen::AngleAxisd(-yaw_of(heading.normalized()), Eigen::Vector3d::UnitZ())) *
+            best.local[0];
+        t.root.setZero();
+        (lie && up < std::sqrt(0.5) ? out.lie : out.sit).push_back(t);
+    }
+    return out;
+}
+
+namespace {
+
+nlohmann::json pose_json(const Pose& p)
+{
+    nlohmann::json r = nlohmann::json::array();
+    for (const auto& q : p.local) {
+        r.push_back({q.w(), q.x(), q.y(), q.z()});
+    }
+    return r;
+}
+
+} // namespace
+
+void write_goal_poses(const std::filesystem::path& file, const GoalPoses& poses)
+{
+    nlohmann::json j;
+    j["format"] = "inhabit-goal-poses";
+    j["version"] = 1;
+    j["joints"] = kNumJoints;
+    for (const auto& [name, list] : {std::pair{"sit", &poses.sit}, {"lie", &poses.lie}}) {
+        j[name] = nlohmann::json::array();
+        for (const Pose& p : *list) {
+            j[name].push_back(pose_json(p));
+        }
+    }
+    geometry::write_atomically(file, "goal poses", [&](std::ostream& s) { s << j.dump(1) << '\n'; });
+}
+
+GoalPoses read_goal_poses(const std::filesystem::path& file)
+{
+    std::ifstream in(file);
+    if (!in) {
+        throw MotionError(fmt::format("goal poses: cannot read '{}'", file.string()));
+    }
+    GoalPoses out;
+    try {
+        const nlohmann::json j = nlohmann::json::parse(in);
+        if (j.at("format") != "inhabit-goal-poses" || j.at("version") != 1 || j.at("joints") != kNumJoints) {
+            throw MotionError("not a version-1 goal pose file of this skeleton");
+        }
+        for (const auto& [name, list] : {std::pair{"sit", &out.sit}, {"lie", &out.lie}}) {
+            for (const auto& pj : j.at(name)) {
+                Pose p;
+                if (pj.size() != static_cast<std::size_t>(kNumJoints)) {
+                    throw MotionError("a pose without one rotation per joint");
+                }
+                for (int k = 0; k < kNumJoints; ++k) {
+                    const auto& q = pj.at(static_cast<std::size_t>(k));
+                    Eigen::Quaterniond r(q.at(0).get<double>(), q.at(1).get<double>(), q.at(2).get<double>(),
+                                         q.at(3).get<double>());
+                    if (!r.coeffs().allFinite() || std::abs(r.norm() - 1.0) > 1e-3) {
+                        throw MotionError("a rotation that is not a unit quaternion");
+                    }
+                    p.local[static_cast<std::size_t>(k)] = r.normalized();
+                }
+                list->push_back(p);
+            }
+        }
+    } catch (const MotionError& e) {
+        throw MotionError(fmt::format("goal poses '{}': {}", file.string(), e.what()));
+    } catch (const nlohmann::json::exception& e) {
+        throw MotionError(fmt::format("goal poses '{}' is damaged: {}", file.string(), e.what()));
+    }
     return out;
 }
 

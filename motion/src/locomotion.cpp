@@ -189,6 +189,23 @@ double resting_foot_height(const BodyModel& body)
 
 namespace detail {
 
+void check_seed(const std::vector<Pose>& seed, std::string_view task)
+{
+    if (seed.empty() || seed.size() > 2) {
+        throw MotionError(fmt::format("{}: the start has {} frames (1 or 2)", task, seed.size()));
+    }
+    for (const Pose& p : seed) {
+        bool ok = p.root.allFinite();
+        for (const auto& q : p.local) {
+            ok = ok && q.coeffs().allFinite() && std::abs(q.norm() - 1.0) < 1e-3;
+        }
+        if (!ok) {
+            throw MotionError(
+                fmt::format("{}: the start pose has NaN, infinite or non-unit rotation values", task));
+        }
+    }
+}
+
 geometry::BodyFrame2 floor_frame(const BodyFrame& f)
 {
     geometry::BodyFrame2 b;
@@ -319,29 +336,13 @@ struct Node {
     double goal_distance = 0; // [m] min over the primitive's frames of the pelvis–last-waypoint distance
 };
 
-void check_seed(const std::vector<Pose>& seed)
-{
-    if (seed.empty() || seed.size() > 2) {
-        throw MotionError(fmt::format("walk: the start has {} frames (1 or 2)", seed.size()));
-    }
-    for (const Pose& p : seed) {
-        bool ok = p.root.allFinite();
-        for (const auto& q : p.local) {
-            ok = ok && q.coeffs().allFinite() && std::abs(q.norm() - 1.0) < 1e-3;
-        }
-        if (!ok) {
-            throw MotionError("walk: the start pose has NaN, infinite or non-unit rotation values");
-        }
-    }
-}
-
 } // namespace
 
 WalkResult Locomotion::follow(const geometry::Navmesh& tight, const std::vector<Pose>& seed,
                               const std::vector<Eigen::Vector2d>& waypoints_xy, const SearchOptions& o,
                               std::uint64_t rng_seed, const FrameSink& on_frames) const
 {
-    check_seed(seed);
+    detail::check_seed(seed, "walk");
     if (waypoints_xy.size() < 2) {
         throw MotionError("walk: a path needs at least a start and a goal");
     }
@@ -553,7 +554,7 @@ WalkResult Locomotion::walk(const geometry::SceneNavmeshes& navmeshes, const std
                             const Eigen::Vector2d& goal, const SearchOptions& o, std::uint64_t rng_seed,
                             const FrameSink& on_frames) const
 {
-    check_seed(seed);
+    detail::check_seed(seed, "walk");
     if (!goal.allFinite()) {
         throw MotionError("walk: the goal has NaN or infinite coordinates");
     }

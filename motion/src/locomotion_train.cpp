@@ -1,5 +1,4 @@
 // PPO training of the locomotion policy (reference §2.3-2.4, §5.3) and its training scenes.
-#include <inhabit/geometry/atomic_file.hpp>
 #include <inhabit/geometry/path.hpp>
 #include <inhabit/motion/error.hpp>
 #include <inhabit/motion/locomotion.hpp>
@@ -9,11 +8,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <numbers>
 #include <random>
 
 #include "locomotion_step.hpp"
+#include "ppo_rollout.hpp"
 
 namespace inhabit::motion {
 
@@ -57,7 +56,6 @@ std::vector<double> cumulative_areas(const geometry::Navmesh& nav)
     return c;
 }
 
-// A pose moved on the floor: its canonical frame to `at` (xy), facing `yaw` (0 = +y).
 Pose place_pose(const BodyModel& body, const Pose& pose, const Eigen::Vector2d& at, double yaw)
 {
     const BodyFrame from = BodyFrame::from_joints(body.joints(pose));
@@ -118,15 +116,6 @@ struct Episode {
     double reward = 0;
 };
 
-struct Samples {
-    std::vector<float> states, actions, log_probs, values, rewards;
-};
-
-std::filesystem::path sibling(const std::filesystem::path& f, const char* ext)
-{
-    return std::filesystem::path(f.string() + ext);
-}
-
 } // namespace
 
 LocomotionTrainReport train_locomotion(GaussianPolicy& policy, const PrimitiveModel& primitives,
@@ -158,35 +147,10 @@ LocomotionTrainReport train_locomotion(GaussianPolicy& policy, const PrimitiveMo
         o.scale_rewards && weight_sum > 0.0 ? static_cast<float>(1.0 / weight_sum) : 1.0f;
 
     LocomotionTrainReport report;
-    const std::filesystem::path optim_file = sibling(o.checkpoint, ".optim"),
-                                state_file = sibling(o.checkpoint, ".state");
-    if (o.resume && !o.checkpoint.empty() && std::filesystem::exists(o.checkpoint)) {
-        GaussianPolicy loaded = GaussianPolicy::load(o.checkpoint);
-        if (loaded.config().map_dim != config.map_dim || loaded.config().hidden != config.hidden) {
-            throw MotionError(
-                fmt::format("resume: checkpoint '{}' is of another policy shape", o.checkpoint.string()));
-        }
-        policy = std::move(loaded);
-        std::ifstream in(state_file);
-        int done = 0;
-        if (!(in >> done)) {
-            throw MotionError(fmt::format("resume: '{}' is missing or damaged", state_file.string()));
-        }
-        report.first_iteration = done + 1;
-    }
+    const detail::TrainingCheckpoint checkpoint(o.checkpoint, "locomotion");
+    report.first_iteration = checkpoint.resume(policy, o.resume);
     PpoTrainer trainer(policy, o.ppo);
-    if (report.first_iteration > 1 && std::filesystem::exists(optim_file)) {
-        trainer.load(optim_file);
-    }
-    auto save = [&](int iteration) {
-        if (o.checkpoint.empty()) {
-            return;
-        }
-        policy.save(o.checkpoint);
-        trainer.save(optim_file);
-        geometry::write_atomically(state_file, "training state",
-                                   [&](std::ostream& s) { s << iteration << '\n'; });
-    };
+    checkpoint.resume(trainer, report.first_iteration);
 
     std::vector<const std::vector<Pose>*> seeds;
     std::vector<Eigen::Vector3d> targets;
@@ -221,7 +185,7 @@ LocomotionTrainReport train_locomotion(GaussianPolicy& policy, const PrimitiveMo
             e.target = Eigen::Vector3d(leg.second.x(), leg.second.y(), p.root.z());
         }
 
-        Samples s;
+        detail::RolloutSamples s;
         LocomotionRewards terms;
         const int input = policy.input_dim();
         std::size_t primitives_done = 0;
@@ -263,14 +227,7 @@ LocomotionTrainReport train_locomotion(GaussianPolicy& policy, const PrimitiveMo
                                                static_cast<std::size_t>(config.action_dim));
                 const LocomotionRewards r = locomotion_rewards(
                     x.geometry, batch.local_targets[static_cast<std::size_t>(b)], map, z, weights);
-                e.samples.push_back(s.rewards.size());
-                s.states.insert(s.states.end(), batch.states.row(b).data(),
-                                batch.states.row(b).data() + input);
-                s.actions.insert(s.actions.end(), act.action.row(b).data(),
-                                 act.action.row(b).data() + config.action_dim);
-                s.log_probs.push_back(act.log_prob[b]);
-                s.values.push_back(act.value[b]);
-                s.rewards.push_back(static_cast<float>(r.total));
+                e.samples.push_back(s.add(batch.states, act, b, static_cast<float>(r.total)));
                 e.reward += r.total;
                 for (auto [sum, v] : {std::pair{&terms.floor, r.floor},
                                       {&terms.skate, r.skate},
@@ -303,34 +260,18 @@ LocomotionTrainReport train_locomotion(GaussianPolicy& policy, const PrimitiveMo
             }
         }
 
-        PpoBatch pb;
-        const auto n = static_cast<Eigen::Index>(s.rewards.size());
-        pb.states = Eigen::Map<const RowMatrixf>(s.states.data(), n, input);
-        pb.actions = Eigen::Map<const RowMatrixf>(s.actions.data(), n, config.action_dim);
-        pb.log_probs = Eigen::Map<const Eigen::VectorXf>(s.log_probs.data(), n);
-        pb.advantages.resize(n);
-        pb.returns.resize(n);
-        std::vector<float> r, v, a, g;
+        std::vector<std::vector<std::size_t>> episode_samples;
         LocomotionIteration rep;
-        for (std::size_t k = 0; k < episodes.size(); ++k) {
-            const Episode& e = episodes[k];
-            r.clear();
-            v.clear();
-            for (const std::size_t i : e.samples) {
-                r.push_back(s.rewards[i] * learn_scale);
-                v.push_back(s.values[i]);
-            }
-            a.resize(r.size());
-            g.resize(r.size());
-            gae(r, v, bootstrap[k], static_cast<float>(o.gamma), static_cast<float>(o.lambda), a, g);
-            for (std::size_t j = 0; j < e.samples.size(); ++j) {
-                pb.advantages[static_cast<Eigen::Index>(e.samples[j])] = a[j];
-                pb.returns[static_cast<Eigen::Index>(e.samples[j])] = g[j];
-            }
+        for (const Episode& e : episodes) {
+            episode_samples.push_back(e.samples);
             rep.mean_return += e.reward / static_cast<double>(episodes.size());
             rep.success_rate += (e.reached ? 1.0 : 0.0) / static_cast<double>(episodes.size());
             rep.mean_min_distance += e.min_distance / static_cast<double>(episodes.size());
         }
+        const PpoBatch pb =
+            detail::ppo_batch(s, input, config.action_dim, episode_samples, bootstrap, learn_scale,
+                              static_cast<float>(o.gamma), static_cast<float>(o.lambda));
+        const auto n = static_cast<Eigen::Index>(s.size());
         rep.ppo = trainer.update(pb, o.seed * 31u + static_cast<std::uint64_t>(it));
 
         rep.iteration = it;
@@ -353,7 +294,7 @@ LocomotionTrainReport train_locomotion(GaussianPolicy& policy, const PrimitiveMo
             progress(rep);
         }
         if (o.save_every > 0 && (it % o.save_every == 0 || it == o.iterations)) {
-            save(it);
+            checkpoint.save(policy, trainer, it);
         }
     }
     report.seconds = std::chrono::duration<double>(Clock::now() - start).count();

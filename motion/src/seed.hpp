@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 
+#include <string_view>
 #include <vector>
 
 namespace inhabit::motion::detail {
@@ -17,6 +18,9 @@ struct SeedInput {
     Eigen::RowVectorXf pose;
     Eigen::RowVectorXf joints; // S × 66: joint positions of the seed frames in the frame
 };
+
+/// Throws MotionError (prefixed with `task`) unless the seed is 1 or 2 finite poses.
+void check_seed(const std::vector<Pose>& seed, std::string_view task);
 
 SeedInput seed_input(const BodyModel& body, const std::vector<Pose>& seed);
 

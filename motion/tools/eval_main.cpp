@@ -1,7 +1,10 @@
 // inhabit-eval: the paper's evaluation protocols.
 //   inhabit-eval locomotion [--policy models/policy_locomotion.pt --policy models/policy_locomotion_nomap.pt]
 //                           [--json out.json] [--markdown out.md]
+//   inhabit-eval interaction [--action sit|lie] [--assets ../shared/data/scenes/assets] [--markdown out.md]
+//   inhabit-eval sequence [--rooms N] [--markdown out.md]
 #include <inhabit/motion/error.hpp>
+#include <inhabit/motion/interaction_eval.hpp>
 #include <inhabit/motion/locomotion.hpp>
 
 #include <CLI/CLI.hpp>
@@ -43,6 +46,55 @@ nlohmann::json to_json(const im::LocomotionEvalRow& r)
             {"in_navmesh_vertices", r.in_navmesh_vertices},
             {"success", r.success},
             {"compute_per_motion_second", r.compute_per_motion_second}};
+}
+
+std::string markdown(const std::vector<im::InteractionEvalRow>& rows)
+{
+    std::string s =
+        "| method | objects | episodes | time [s] | contact | pene. mean | pene. max | pene. mean (SMPL-X "
+        "scale) | pene. max (SMPL-X scale) | success | stood up | final goal dist [m] | compute / "
+        "motion s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& r : rows) {
+        s += fmt::format(
+            "| {} | {} | {} | {:.2f} | {:.3f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.1f} % | {:.1f} % | "
+            "{:.3f} | {:.3f} |\n",
+            r.name, r.objects, r.episodes, r.time, r.contact, r.penetration.mean, r.penetration.max,
+            r.penetration.mean_smplx, r.penetration.max_smplx, 100.0 * r.success, 100.0 * r.stand_success,
+            r.final_distance, r.compute_per_motion_second);
+    }
+    return s;
+}
+
+std::string markdown(const std::vector<im::SequenceEvalRow>& rows)
+{
+    std::string s =
+        "| method | sequences | activities | time [s] | contact | in-navmesh feet (walking) | pene. mean "
+        "(SMPL-X scale) | pene. max (SMPL-X scale) | complete | compute / motion s "
+        "|\n|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& r : rows) {
+        s += fmt::format(
+            "| {} | {} | {:.1f} | {:.2f} | {:.3f} | {:.3f} | {:.2f} | {:.2f} | {:.1f} % | {:.3f} |\n", r.name,
+            r.sequences, r.activities, r.time, r.contact, r.in_navmesh, r.penetration.mean_smplx,
+            r.penetration.max_smplx, 100.0 * r.complete, r.compute_per_motion_second);
+    }
+    return s;
+}
+
+nlohmann::json to_json(const im::PenetrationStats& p)
+{
+    return {{"mean", p.mean}, {"max", p.max}, {"mean_smplx", p.mean_smplx}, {"max_smplx", p.max_smplx}};
+}
+
+void write_outputs(const std::string& table, const nlohmann::json& j, const std::string& md_file,
+                   const std::string& json_file)
+{
+    fmt::print("\n{}", table);
+    if (!md_file.empty()) {
+        std::ofstream(md_file) << table;
+    }
+    if (!json_file.empty()) {
+        std::ofstream(json_file) << j.dump(2) << '\n';
+    }
 }
 
 } // namespace
@@ -87,7 +139,124 @@ int main(int argc, char** argv)
         ->capture_default_str();
     loco->add_option("--json", json_file, "write the rows as JSON");
     loco->add_option("--markdown", md_file, "write the table as markdown");
+
+    auto* inter = app.add_subcommand(
+        "interaction",
+        "Table 2: sit (or lie) down on unseen objects, hold, stand up (time, contact, penetration, "
+        "success, compute)");
+    std::string inter_primitives = "models/primitives_interaction.pt", action_name = "sit", inter_policy;
+    im::InteractionEvalOptions io;
+    int parametric = 5, real = 5;
+    inter->add_option("--action", action_name, "sit or lie")
+        ->check(CLI::IsMember({"sit", "lie"}))
+        ->capture_default_str();
+    inter->add_option("--primitives", inter_primitives, "motion primitive model")->capture_default_str();
+    inter->add_option("--policy", inter_policy, "policy (default models/policy_<action>.pt)");
+    inter->add_option("--parametric", parametric, "parametric test objects (unseen seeds)")
+        ->capture_default_str();
+    inter->add_option("--real", real, "real models from --assets")->capture_default_str();
+    inter->add_option("--assets", asset_folder, "real furniture (folder with INDEX.tsv)");
+    inter->add_option("--starts", io.starts_per_object, "random starts per object")->capture_default_str();
+    inter->add_option("--root-samples", io.settle.root_samples, "search: latents for the first primitive")
+        ->capture_default_str();
+    inter->add_option("--children", io.settle.children, "search: latents per kept node")
+        ->capture_default_str();
+    inter->add_option("--keep", io.settle.keep, "search: nodes kept per level")->capture_default_str();
+    std::string goal_poses_file = "models/goal_poses.json";
+    inter->add_option("--goal-poses", goal_poses_file, "mocap goal poses; a missing file: built poses")
+        ->capture_default_str();
+    inter->add_option("--threads", threads, "CPU threads")->capture_default_str();
+    inter->add_option("--json", json_file, "write the rows as JSON");
+    inter->add_option("--markdown", md_file, "write the table as markdown");
+
+    auto* seq = app.add_subcommand(
+        "sequence",
+        "Table 3: walk, sit, stand up and lie down in unseen furnished rooms (contact, in-navmesh, "
+        "penetration, completion)");
+    std::string models_dir = "models";
+    im::SequenceEvalOptions so;
+    seq->add_option("--models", models_dir, "folder with the trained models")->capture_default_str();
+    seq->add_option("--rooms", so.rooms, "random furnished test rooms")->capture_default_str();
+    seq->add_option("--first-seed", so.first_seed, "seed of the first room")->capture_default_str();
+    seq->add_option("--assets", asset_folder, "real furniture (folder with INDEX.tsv) mixed into the rooms");
+    seq->add_option("--threads", threads, "CPU threads")->capture_default_str();
+    seq->add_option("--json", json_file, "write the rows as JSON");
+    seq->add_option("--markdown", md_file, "write the table as markdown");
     CLI11_PARSE(app, argc, argv);
+
+    if (inter->parsed()) {
+        try {
+            im::PrimitiveModel::set_threads(threads);
+            io.action =
+                action_name == "sit" ? inhabit::geometry::Action::sit : inhabit::geometry::Action::lie;
+            const im::InteractionPolicy policy = im::InteractionPolicy::load(
+                inter_primitives,
+                inter_policy.empty() ? "models/policy_" + action_name + ".pt" : inter_policy);
+            im::GoalPoses goal_poses;
+            if (fs::exists(goal_poses_file)) {
+                goal_poses = im::read_goal_poses(goal_poses_file);
+            }
+            const std::vector<im::InteractionObject> objects = im::evaluation_objects(
+                policy.primitives().body(), io.action, parametric, asset_folder, real, &goal_poses);
+            fmt::print("{} test objects:", objects.size());
+            for (const auto& ob : objects) {
+                fmt::print(" {};", ob.name);
+            }
+            fmt::print("\n");
+            std::fflush(stdout);
+            std::vector<im::InteractionEvalRow> rows{
+                im::evaluate_interaction(policy, objects, io, action_name + " + search")};
+            im::InteractionEvalOptions single = io;
+            single.settle.root_samples = single.settle.children = single.settle.keep = 1;
+            single.stand.root_samples = single.stand.children = single.stand.keep = 1;
+            rows.push_back(im::evaluate_interaction(policy, objects, single, action_name + ", policy only"));
+            nlohmann::json j = nlohmann::json::array();
+            for (const auto& r : rows) {
+                j.push_back({{"method", r.name},
+                             {"objects", r.objects},
+                             {"episodes", r.episodes},
+                             {"time_s", r.time},
+                             {"contact", r.contact},
+                             {"penetration", to_json(r.penetration)},
+                             {"success", r.success},
+                             {"stand_success", r.stand_success},
+                             {"final_distance_m", r.final_distance},
+                             {"compute_per_motion_second", r.compute_per_motion_second}});
+            }
+            write_outputs(markdown(rows), j, md_file, json_file);
+        } catch (const std::exception& e) {
+            fmt::print(stderr, "inhabit-eval: {}\n", e.what());
+            return 1;
+        }
+        return 0;
+    }
+    if (seq->parsed()) {
+        try {
+            im::PrimitiveModel::set_threads(threads);
+            if (!asset_folder.empty()) {
+                so.room.asset_folder = asset_folder;
+            }
+            const im::ActivityModels models = im::ActivityModels::load(models_dir);
+            const std::vector<im::SequenceEvalRow> rows{im::evaluate_sequences(models, so, "ours + search")};
+            nlohmann::json j = nlohmann::json::array();
+            for (const auto& r : rows) {
+                j.push_back({{"method", r.name},
+                             {"sequences", r.sequences},
+                             {"activities", r.activities},
+                             {"time_s", r.time},
+                             {"contact", r.contact},
+                             {"in_navmesh_walking", r.in_navmesh},
+                             {"penetration", to_json(r.penetration)},
+                             {"complete", r.complete},
+                             {"compute_per_motion_second", r.compute_per_motion_second}});
+            }
+            write_outputs(markdown(rows), j, md_file, json_file);
+        } catch (const std::exception& e) {
+            fmt::print(stderr, "inhabit-eval: {}\n", e.what());
+            return 1;
+        }
+        return 0;
+    }
 
     try {
         im::PrimitiveModel::set_threads(threads);
@@ -107,7 +276,8 @@ int main(int argc, char** argv)
                 single.search.root_samples = single.search.children = single.search.keep = 1;
                 rows.push_back(im::evaluate_locomotion(model, single, base + ", policy only"));
             }
-            fmt::print("{}", markdown({rows.end() - (no_policy_only ? 1 : 2), rows.end()}));
+            fmt::print("{}", markdown(std::vector<im::LocomotionEvalRow>(
+                                 rows.end() - (no_policy_only ? 1 : 2), rows.end())));
         }
         const std::string table = markdown(rows);
         fmt::print("\n{}", table);

@@ -1,7 +1,10 @@
 // inhabit-train: trains the scene-aware policies with PPO.
 //   inhabit-train locomotion --primitives models/primitives_locomotion.pt --data build/data/mocap_train.inhds
 //                            [--no-map] [--iterations N] [--resume]
+//   inhabit-train interaction --action sit|lie --primitives models/primitives_interaction.pt
+//                            --data build/data/mocap_train.inhds [--iterations N] [--resume]
 #include <inhabit/motion/error.hpp>
+#include <inhabit/motion/interaction.hpp>
 #include <inhabit/motion/locomotion.hpp>
 
 #include <CLI/CLI.hpp>
@@ -84,7 +87,163 @@ int main(int argc, char** argv)
     loco->add_option("--threads", o.threads, "CPU threads")->capture_default_str();
     loco->add_option("--save-every", o.save_every, "iterations between checkpoints")->capture_default_str();
     loco->add_flag("--resume", o.resume, "continue from the checkpoint in --out");
+
+    auto* inter = app.add_subcommand(
+        "interaction", "a sit or lie policy (it also learns to stand up again) on parametric furniture");
+    std::string inter_primitives = "models/primitives_interaction.pt", action_name = "sit";
+    im::InteractionTrainOptions io;
+    im::InteractionObjectOptions objects;
+    inter->add_option("--action", action_name, "sit or lie")
+        ->check(CLI::IsMember({"sit", "lie"}))
+        ->capture_default_str();
+    inter->add_option("--primitives", inter_primitives, "motion primitive model")->capture_default_str();
+    inter->add_option("--data", data_file, "dataset whose walking poses start the episodes");
+    inter->add_option("--out", out_dir, "folder for the weights, the training curve and the checkpoint")
+        ->capture_default_str();
+    inter->add_option("--iterations", io.iterations, "PPO iterations")
+        ->check(CLI::Range(1, 1000000))
+        ->capture_default_str();
+    inter->add_option("--agents", io.agents, "episodes per iteration")
+        ->check(CLI::Range(1, 4096))
+        ->capture_default_str();
+    inter->add_option("--steps", io.max_steps, "primitives per episode")
+        ->check(CLI::Range(1, 200))
+        ->capture_default_str();
+    inter->add_option("--hidden", hidden, "policy width")->check(CLI::Range(16, 2048))->capture_default_str();
+    inter->add_option("--lr", io.ppo.lr, "AdamW learning rate")->capture_default_str();
+    inter->add_option("--reverse", io.reverse_probability, "share of stand-up episodes")
+        ->check(CLI::Range(0.0, 1.0))
+        ->capture_default_str();
+    double w_target = 3.0;
+    inter
+        ->add_option("--w-target", w_target,
+                     "weight of the goal-marker reward (the reference's 1; see the model card)")
+        ->capture_default_str();
+    inter->add_option("--objects", objects.objects, "parametric training objects")->capture_default_str();
+    inter
+        ->add_option("--vertex-stride", io.vertex_stride, "every n-th body vertex for the penetration reward")
+        ->check(CLI::Range(1, 64))
+        ->capture_default_str();
+    inter->add_option("--seed", io.seed, "random seed")->capture_default_str();
+    inter->add_option("--threads", io.threads, "CPU threads")->capture_default_str();
+    inter->add_option("--save-every", io.save_every, "iterations between checkpoints")->capture_default_str();
+    inter->add_flag("--resume", io.resume, "continue from the checkpoint in --out");
+    std::string goal_poses_file = "models/goal_poses.json";
+    inter
+        ->add_option("--goal-poses", goal_poses_file,
+                     "mocap goal poses (inhabit-train goal-poses); a missing file: built poses")
+        ->capture_default_str();
+
+    auto* poses = app.add_subcommand("goal-poses", "extract the seated and lying end poses of the dataset's "
+                                                   "sit and lie clips (the goal bodies' poses)");
+    std::string poses_out = "models/goal_poses.json";
+    poses->add_option("--data", data_file, "dataset (inhabit-dataset)")->required();
+    poses->add_option("--out", poses_out, "JSON file to write")->capture_default_str();
     CLI11_PARSE(app, argc, argv);
+
+    if (poses->parsed()) {
+        try {
+            const im::MocapDataset data = im::read_dataset(data_file);
+            const im::GoalPoses g = im::extract_goal_poses(data, im::BodyModel(data.body));
+            im::write_goal_poses(poses_out, g);
+            fmt::print("wrote {}: {} seated and {} lying poses\n", poses_out, g.sit.size(), g.lie.size());
+        } catch (const std::exception& e) {
+            fmt::print(stderr, "inhabit-train: {}\n", e.what());
+            return 1;
+        }
+        return 0;
+    }
+
+    if (inter->parsed()) {
+        try {
+            io.action =
+                action_name == "sit" ? inhabit::geometry::Action::sit : inhabit::geometry::Action::lie;
+            objects.action = io.action;
+            io.weights = im::InteractionRewardWeights::training(io.action);
+            io.weights->target = w_target;
+            const std::string name = "policy_" + action_name;
+            fs::create_directories(out_dir);
+            const fs::path out = fs::path(out_dir) / (name + ".pt");
+            const fs::path curve = fs::path(out_dir) / (name + ".train.tsv");
+            io.checkpoint = fs::path(out_dir) / (name + ".ckpt");
+            const im::PrimitiveModel primitives = im::PrimitiveModel::load(inter_primitives);
+            if (!data_file.empty()) {
+                io.start_poses = start_poses(data_file, 4000, io.seed);
+                fmt::print("{} start poses from {}\n", io.start_poses.size(), data_file);
+            }
+            im::GoalPoses goal_poses;
+            if (fs::exists(goal_poses_file)) {
+                goal_poses = im::read_goal_poses(goal_poses_file);
+                objects.poses = &goal_poses;
+                fmt::print("goal poses from {}: {} seated, {} lying\n", goal_poses_file,
+                           goal_poses.sit.size(), goal_poses.lie.size());
+            }
+            const auto t0 = std::chrono::steady_clock::now();
+            const std::vector<im::InteractionObject> objs =
+                im::make_interaction_objects(primitives.body(), objects);
+            std::size_t goals = 0;
+            for (const auto& ob : objs) {
+                goals += ob.goals.size();
+            }
+            fmt::print("{} training objects, {} goal bodies ({:.1f} s)\n", objs.size(), goals,
+                       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+            im::GaussianPolicy policy(
+                im::interaction_policy_config(io.action, primitives.latent_dim(), hidden), io.seed);
+            fmt::print("policy {}: {} parameters\n", policy.config().task, policy.parameters());
+            std::ofstream tsv(curve, io.resume ? std::ios::app : std::ios::trunc);
+            if (!io.resume) {
+                tsv << "iteration\tmean_reward\tmean_return\tsuccess\tfinal_distance\tstand_up_success\t"
+                       "contact_feet\ttarget\tpenetration\tapprox_kl\tkl_prior\tvalue_loss\n";
+            }
+            std::vector<double> window;
+            double best = std::numeric_limits<double>::max();
+            int best_iteration = 0;
+            const im::InteractionTrainReport report =
+                im::train_interaction(policy, primitives, objs, io, [&](const im::InteractionIteration& r) {
+                    fmt::print(
+                        "iter {:5}/{}  reward {:6.3f}  return {:7.2f}  success {:5.1f}%  (stand up "
+                        "{:5.1f}%)  final dist {:5.3f} m  kl {:.4f}  {:5.0f} prim/s  ETA {}  [feet {:.2f} "
+                        "target {:.2f} pene {:.2f}]\n",
+                        r.iteration, r.iterations, r.mean_reward, r.mean_return, 100.0 * r.success_rate,
+                        100.0 * r.reverse_success, r.mean_final_distance, r.ppo.approx_kl, r.steps_per_second,
+                        duration(r.eta_seconds), r.terms.contact_feet, r.terms.target, r.terms.penetration);
+                    std::fflush(stdout);
+                    tsv << fmt::format("{}\t{:.4f}\t{:.3f}\t{:.4f}\t{:.4f}\t{:.4f}\t{:.4f}\t{:.4f}\t{:.4f}\t{"
+                                       ":.5f}\t{:.5f}\t{:.4f}\n",
+                                       r.iteration, r.mean_reward, r.mean_return, r.success_rate,
+                                       r.mean_final_distance, r.reverse_success, r.terms.contact_feet,
+                                       r.terms.target, r.terms.penetration, r.ppo.approx_kl, r.ppo.kl_prior,
+                                       r.ppo.value_loss);
+                    tsv.flush();
+                    // Keep the policy of the best 20-iteration mean final distance to the goal body.
+                    window.push_back(r.mean_final_distance);
+                    if (window.size() > 20) {
+                        window.erase(window.begin());
+                    }
+                    const double mean = std::accumulate(window.begin(), window.end(), 0.0) /
+                                        static_cast<double>(window.size());
+                    if (window.size() == 20 && mean < best) {
+                        best = mean;
+                        best_iteration = r.iteration;
+                        policy.save(out);
+                    }
+                });
+            if (best_iteration == 0) {
+                policy.save(out);
+                fmt::print("wrote {} (the last iteration: too few for a 20-iteration mean) after {}\n",
+                           out.string(), duration(report.seconds));
+            } else {
+                fmt::print("wrote {} (iteration {}, 20-iteration mean final distance {:.3f} m) after {} ({} "
+                           "iterations)\n",
+                           out.string(), best_iteration, best, duration(report.seconds),
+                           report.iterations.size());
+            }
+        } catch (const std::exception& e) {
+            fmt::print(stderr, "inhabit-train: {}\n", e.what());
+            return 1;
+        }
+        return 0;
+    }
 
     try {
         const std::string name = no_map ? "policy_locomotion_nomap" : "policy_locomotion";

@@ -19,6 +19,7 @@
 #include <inhabit/motion/bvh.hpp>
 #include <inhabit/motion/gltf.hpp>
 #include <inhabit/motion/goal_body.hpp>
+#include <inhabit/motion/interaction_eval.hpp>
 #include <inhabit/motion/locomotion.hpp>
 #include <inhabit/motion/primitives.hpp>
 #include <inhabit/motion/retarget.hpp>
@@ -280,17 +281,22 @@ inhabit::motion::Pose pose_body(const ig::Scene& scene, const std::vector<Object
 // Goal bodies: where a body ends sitting or lying on each interactable object, settled on its SDF;
 // written as a viewer page that holds each one for a second.
 void goal_bodies(const ig::Scene& scene, const ig::SceneNavmeshes& nav, const std::vector<ObjectSdf>& sdfs,
-                 const std::filesystem::path& out_dir)
+                 const std::filesystem::path& models, const std::filesystem::path& out_dir)
 {
     namespace im = inhabit::motion;
     const im::BodyModel body;
     im::Motion holds;
-    fmt::print("Goal bodies (seated / lying poses settled on each object's SDF):\n");
+    im::GoalPoses poses;
+    if (const auto file = models / "goal_poses.json"; std::filesystem::exists(file)) {
+        poses = im::read_goal_poses(file);
+    }
+    fmt::print("Goal bodies ({} poses settled on each object's SDF):\n",
+               poses.empty() ? "built seated / lying" : "mocap seated / lying");
     for (const auto& o : sdfs) {
         const ig::SceneObject* obj = scene.find(o.id);
         const ig::Affordances a = ig::find_affordances(obj->mesh);
         for (const auto action : {ig::Action::sit, ig::Action::lie}) {
-            const auto goals = im::goal_bodies(body, a, o.grid, action, {2, 0.005});
+            const auto goals = im::goal_bodies(body, a, o.grid, action, {2, 0.005, &poses});
             if (goals.empty()) {
                 continue;
             }
@@ -315,9 +321,11 @@ void goal_bodies(const ig::Scene& scene, const ig::SceneNavmeshes& nav, const st
 }
 
 // Step 7: inhabitd in its own process on a private DDS domain, this program as its client.
-bool run_service(const char* argv0, const std::filesystem::path& scene_file,
+bool run_service(const char* argv0, const std::filesystem::path& scene_file, const ig::Scene& scene,
+                 const ig::SceneNavmeshes& nav, const std::vector<ObjectSdf>& sdfs,
                  const std::filesystem::path& models, int domain, const std::filesystem::path& out_dir)
 {
+    namespace im = inhabit::motion;
     namespace fs = std::filesystem;
     namespace ic = inhabit::client;
     namespace msg = inhabit::msg;
@@ -365,7 +373,8 @@ bool run_service(const char* argv0, const std::filesystem::path& scene_file,
         fmt::print("  scene {}: {} objects, loose navmesh {:.1f} m² ({})\n", info.scene_id(),
                    info.objects().size(), info.loose().area(),
                    info.from_cache() ? "preloaded" : "loaded now");
-        // The teaser's route; sitting and lying join when the interaction policies land.
+        // The paper's teaser: sit on the stool, then on the chair, then lie down on the sofa (each
+        // walk there implied by the sit_on / lie_on that follows).
         msg::SynthesisRequest r;
         r.scene_id(info.scene_id());
         r.character().character_id("demo");
@@ -380,9 +389,13 @@ bool run_service(const char* argv0, const std::filesystem::path& scene_file,
             t.seconds(seconds);
             return t;
         };
-        r.tasks({task(msg::WALK_TO, "stool"), task(msg::WAIT, "", 1.0), task(msg::WALK_TO, "chair"),
-                 task(msg::WAIT, "", 1.0), task(msg::WALK_TO, "sofa")});
-        fmt::print("  request: walk_to stool, wait 1 s, walk_to chair, wait 1 s, walk_to sofa\n");
+        r.tasks({task(msg::WALK_TO, "stool"), task(msg::SIT_ON, "stool"), task(msg::WAIT, "", 2.0),
+                 task(msg::STAND_UP, ""), task(msg::WALK_TO, "chair"), task(msg::SIT_ON, "chair"),
+                 task(msg::WAIT, "", 2.0), task(msg::STAND_UP, ""), task(msg::WALK_TO, "sofa"),
+                 task(msg::LIE_ON, "sofa"), task(msg::WAIT, "", 2.0)});
+        fmt::print("  request (the teaser): walk_to stool, sit_on stool, wait 2 s, stand_up, walk_to chair, "
+                   "sit_on chair, wait 2 s, stand_up, walk_to sofa, lie_on sofa, wait 2 s\n");
+        im::Motion teaser; // the streamed frames as poses, for the viewer and the plot
         ic::StreamFiles files(out_dir / "inhabit-demo-service.bvh", out_dir / "inhabit-demo-service.jsonl");
         std::mutex m;
         std::optional<std::chrono::steady_clock::time_point> first;
@@ -397,6 +410,13 @@ bool run_service(const char* argv0, const std::filesystem::path& scene_file,
                 first = std::chrono::steady_clock::now();
             }
             files.frame(f);
+            im::Pose p;
+            p.root = Eigen::Vector3d(f.root_position().x(), f.root_position().y(), f.root_position().z());
+            for (std::size_t j = 0; j < f.joint_rotations().size() && j < p.local.size(); ++j) {
+                const auto& q = f.joint_rotations()[j];
+                p.local[j] = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
+            }
+            teaser.frames.push_back(p);
         };
         const auto t0 = std::chrono::steady_clock::now();
         const msg::Status st = client.synthesize(r, h).get();
@@ -409,6 +429,29 @@ bool run_service(const char* argv0, const std::filesystem::path& scene_file,
             "written to inhabit-demo-service.bvh and .jsonl\n",
             ic::to_string(st.state()), st.message(), files.frames(), files.frames() / 40.0,
             first ? std::chrono::duration<double>(*first - t0).count() * 1e3 : 0.0, total);
+        if (teaser.frames.size() >= 2) {
+            const im::BodyModel body; // the request's character is the default 1.75 m body
+            std::vector<const ig::SdfGrid*> grids;
+            for (const auto& o : sdfs) {
+                grids.push_back(&o.grid);
+            }
+            const im::PenetrationStats pen = im::motion_penetration(body, grids, teaser);
+            fmt::print(
+                "  teaser: foot contact {:.3f}, penetration per frame mean {:.2f} / max {:.2f} (SMPL-X "
+                "scale)\n",
+                im::foot_contact_score(body.skeleton(), teaser), pen.mean_smplx, pen.max_smplx);
+            const fs::path glb = out_dir / "inhabit-demo-teaser.glb",
+                           page = out_dir / "inhabit-demo-teaser.html",
+                           svg = out_dir / "inhabit-demo-teaser.svg";
+            im::write_motion_glb(glb, body, teaser, {&scene, "inhabit-demo teaser"});
+            const std::string title =
+                fmt::format("{}: sit, sit, lie (the teaser), {:.1f} s", scene.name, teaser.duration());
+            inhabit::viewer::write_viewer(page, {title, &scene, &nav, {}, {}, {}, &body, &teaser, {}});
+            im::write_topdown_svg(svg, {&scene, &nav, {}, &teaser, &body.skeleton(), {}, title});
+            const std::string png_error = im::svg_to_png(svg, fs::path(svg).replace_extension(".png"), 1.0);
+            fmt::print("  wrote {}, {} and {}{}\n", glb.string(), page.string(), svg.string(),
+                       png_error.empty() ? " (+ .png)" : " (no PNG: " + png_error + ")");
+        }
     } catch (const std::exception& e) {
         fmt::print(stderr, "  service step failed: {}\n", e.what());
     }
@@ -490,11 +533,12 @@ int run(const std::filesystem::path& scene_file, double loose_radius, double tig
     walk_path(model_file, std::filesystem::path(model_file).replace_filename("policy_locomotion.pt"), scene,
               nav, standing, goal, std::filesystem::path(body_file).replace_filename("inhabit-demo-walk.bvh"),
               sdfs);
-    goal_bodies(scene, nav, sdfs, std::filesystem::absolute(body_file).parent_path());
+    const std::filesystem::path models = std::filesystem::path(model_file).parent_path();
+    goal_bodies(scene, nav, sdfs, models, std::filesystem::absolute(body_file).parent_path());
     bool service_ok = true;
     if (service_domain >= 0) {
-        service_ok = run_service(argv0, scene_file, std::filesystem::path(model_file).parent_path(),
-                                 service_domain, std::filesystem::absolute(body_file).parent_path());
+        service_ok = run_service(argv0, scene_file, scene, nav, sdfs, models, service_domain,
+                                 std::filesystem::absolute(body_file).parent_path());
     }
     return off_mesh == 0 && service_ok ? 0 : 1;
 }

@@ -86,10 +86,11 @@ int main(int argc, char** argv)
         ro.cache_dir = no_cache ? std::filesystem::path() : std::filesystem::path(cache_dir);
         is::SceneRegistry scenes(scene_root, ro);
         const is::Synthesizer synthesizer = is::Synthesizer::load(models);
-        if (!synthesizer.has_locomotion()) {
-            spdlog::warn(
-                "no locomotion model in '{}': walk_to and wait requests will be answered UNAVAILABLE",
-                models);
+        for (const auto kind : {inhabit::msg::WALK_TO, inhabit::msg::SIT_ON, inhabit::msg::LIE_ON}) {
+            if (const auto why = synthesizer.unavailable(kind)) {
+                spdlog::warn("{} requests will be answered UNAVAILABLE: {}", inhabit::dds::task_name(kind),
+                             *why);
+            }
         }
         is::DdsServer dds({domain, {ros2}, server_id});
         is::Service service(scenes, synthesizer, dds, so);

@@ -84,20 +84,31 @@ std::vector<std::string> LoadedScene::affordances(const geometry::SceneObject& o
     return a;
 }
 
+motion::ActivityScene LoadedScene::activity_scene() const
+{
+    motion::ActivityScene a;
+    a.navmeshes = &navmeshes;
+    for (const geometry::SceneObject& o : scene.objects) {
+        motion::ActivityObject obj;
+        obj.id = o.id;
+        const geometry::AABB b = o.mesh.bounds();
+        obj.centre = ((b.min + b.max) / 2).head<2>();
+        if (const auto s = sdfs.find(o.id); s != sdfs.end()) {
+            obj.sdf = &s->second;
+        }
+        if (const auto f = found.find(o.id); f != found.end() && o.interactable) {
+            obj.affordances = &f->second;
+        }
+        a.objects.push_back(std::move(obj));
+    }
+    return a;
+}
+
 Eigen::Vector2d LoadedScene::approach(const geometry::SceneObject& o) const
 {
-    // In front of the best place to sit (or lie), where a body turns to sit down (reference §7.2
-    // places locomotion targets before the goal body); else beside the object.
-    if (const auto it = found.find(o.id); it != found.end()) {
-        const auto& places = !it->second.sit.empty() ? it->second.sit : it->second.lie;
-        if (!places.empty()) {
-            const geometry::Affordance& a = places.front();
-            const Eigen::Vector2d front = a.pelvis.head<2>() + 0.7 * a.facing;
-            return navmeshes.loose.closest_point(front).point;
-        }
-    }
-    const geometry::AABB b = o.mesh.bounds();
-    return navmeshes.loose.closest_point(((b.min + b.max) / 2).head<2>()).point;
+    static const motion::BodyModel body; // goal bodies of the default body place the approach
+    const motion::ActivityScene a = activity_scene();
+    return motion::approach_point(body, navmeshes, *a.find(o.id));
 }
 
 SceneRegistry::SceneRegistry(fs::path root, RegistryOptions options) : options_(options)

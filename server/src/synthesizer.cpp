@@ -1,5 +1,6 @@
 #include <inhabit/idl/dds.hpp>
 #include <inhabit/motion/body.hpp>
+#include <inhabit/motion/error.hpp>
 #include <inhabit/server/synthesizer.hpp>
 
 #include <fmt/format.h>
@@ -158,37 +159,59 @@ private:
 
 Synthesizer Synthesizer::load(const fs::path& models_dir)
 {
-    const fs::path primitives = models_dir / "primitives_locomotion.pt";
-    const fs::path policy = models_dir / "policy_locomotion.pt";
-    if (!fs::exists(primitives) || !fs::exists(policy)) {
-        return Synthesizer(nullptr);
-    }
-    return Synthesizer(std::make_shared<const im::Locomotion>(im::Locomotion::load(primitives, policy)));
+    return Synthesizer(im::ActivityModels::load(models_dir));
 }
 
-Synthesizer::Synthesizer(std::shared_ptr<const im::Locomotion> locomotion)
-    : locomotion_(std::move(locomotion))
+Synthesizer::Synthesizer(im::ActivityModels models) : models_(std::move(models))
 {
 }
+
+namespace {
+
+im::ActivityKind activity_kind(msg::TaskKind k)
+{
+    switch (k) {
+    case msg::WALK_TO:
+        return im::ActivityKind::walk_to;
+    case msg::SIT_ON:
+        return im::ActivityKind::sit_on;
+    case msg::LIE_ON:
+        return im::ActivityKind::lie_on;
+    case msg::STAND_UP:
+        return im::ActivityKind::stand_up;
+    case msg::WAIT:
+        return im::ActivityKind::wait;
+    }
+    throw std::invalid_argument(fmt::format("unknown task kind {}", static_cast<int>(k)));
+}
+
+im::Activity activity(const msg::Task& t)
+{
+    im::Activity a;
+    a.kind = activity_kind(t.kind());
+    a.point = Eigen::Vector2d(t.point().x(), t.point().y());
+    a.object = t.object_id();
+    a.seconds = t.seconds();
+    return a;
+}
+
+} // namespace
 
 std::optional<std::string> Synthesizer::unavailable(msg::TaskKind kind) const
 {
-    switch (kind) {
-    case msg::WALK_TO:
-    case msg::WAIT:
-        if (locomotion_ == nullptr) {
-            return std::string("this server has no locomotion model (models/primitives_locomotion.pt and "
-                               "models/policy_locomotion.pt); start inhabitd with --models pointing at them");
-        }
-        return std::nullopt;
-    case msg::SIT_ON:
-    case msg::LIE_ON:
-    case msg::STAND_UP:
-        return fmt::format("{} needs the interaction policies, which this server does not have yet; "
-                           "walk_to the object instead",
-                           dds::task_name(kind));
+    im::ActivityKind k;
+    try {
+        k = activity_kind(kind);
+    } catch (const std::invalid_argument& e) {
+        return std::string(e.what());
     }
-    return fmt::format("unknown task kind {}", static_cast<int>(kind));
+    if (k == im::ActivityKind::wait && !models_.locomotion) {
+        return std::string("this server has no motion models; start inhabitd with --models pointing at them");
+    }
+    if (const auto why = models_.unavailable(k)) {
+        return fmt::format("this server has {}; start inhabitd with --models pointing at them", *why);
+    }
+    return std::nullopt;
 }
 
 im::SearchOptions search_options(const msg::SearchBudget& b)
@@ -251,64 +274,59 @@ SynthesisOutcome Synthesizer::run(const LoadedScene& scene, const msg::Synthesis
                      emitter->count());
     };
     try {
+        std::vector<im::Activity> activities;
         for (const auto& t : r.tasks()) {
             if (const auto why = unavailable(t.kind())) {
                 throw std::runtime_error(*why); // validation should have caught it
             }
+            activities.push_back(activity(t));
         }
-        const im::Skeleton& canonical = locomotion_->primitives().body().skeleton();
+        const im::Skeleton& canonical = models_.locomotion->primitives().body().skeleton();
         out.skeleton(skeleton(r, fps()));
         emitter.emplace(r, canonical, out, stop);
         const auto& c = r.character();
-        emitter->push(im::standing_pose(canonical, c.start().x(), c.start().y(), c.heading()), 0);
-        for (; task < r.tasks().size(); ++task) {
-            const msg::Task& t = r.tasks()[task];
-            report(0.0);
-            if (t.kind() == msg::WAIT) {
-                const int n = std::max(1, static_cast<int>(std::lround(t.seconds() * fps())));
-                const im::Pose hold = emitter->tail().back();
-                for (int k = 0; k < n; ++k) {
-                    emitter->push(hold, task);
-                    if (k % 20 == 0) {
-                        report(static_cast<double>(k) / n);
-                    }
+        const std::vector<im::Pose> start{
+            im::standing_pose(canonical, c.start().x(), c.start().y(), c.heading())};
+        im::SequenceOptions options;
+        options.walk = search_options(r.budget());
+        std::uint32_t reported = 0;
+        const auto sink = [&](std::span<const im::Pose> frames, std::size_t, std::size_t activity,
+                              double within) {
+            task = static_cast<std::uint32_t>(activity);
+            for (const im::Pose& p : frames) {
+                emitter->push(p, task);
+                if (emitter->count() >= reported + 20) {
+                    reported = emitter->count();
+                    report(within);
                 }
-                continue;
             }
-            // WALK_TO
-            Eigen::Vector2d goal(t.point().x(), t.point().y());
-            if (!t.object_id().empty()) {
-                goal = scene.approach(*scene.find(t.object_id()));
-            }
-            const std::vector<im::Pose> seed = emitter->tail();
-            const double total = std::max((seed.back().root.head<2>() - goal).norm(), 1e-3);
-            std::size_t streamed = 0;
-            const auto sink = [&](std::span<const im::Pose> frames, std::size_t first) {
-                for (std::size_t k = 0; k < frames.size(); ++k) {
-                    if (first + k >= seed.size()) { // the seed frames are already out
-                        emitter->push(frames[k], task);
-                        ++streamed;
-                    }
-                }
-                report(1.0 - (emitter->tail().back().root.head<2>() - goal).norm() / total);
-            };
-            const im::WalkResult w = locomotion_->walk(
-                scene.navmeshes, seed, goal, search_options(r.budget()), r.seed() * 1000003ULL + task, sink);
-            if (!w.reached) {
-                // Frames the search had not yet made final when it gave up still go out.
-                for (std::size_t k = seed.size() + streamed; k < w.motion.frames.size(); ++k) {
-                    emitter->push(w.motion.frames[k], task);
-                }
-                throw Unreached{fmt::format("task {} (walk_to): {}", task, w.message)};
-            }
+        };
+        const im::SequenceResult seq =
+            im::run_sequence(models_, scene.activity_scene(), start, activities, options, r.seed(), sink);
+        const bool walked = std::all_of(seq.stages.begin(), seq.stages.end(), [](const im::StageReport& s) {
+            return s.reached || s.kind != im::ActivityKind::walk_to;
+        });
+        if (!walked) {
+            throw Unreached{seq.message};
         }
+        task = static_cast<std::uint32_t>(r.tasks().size() - 1);
         emitter->finish(true);
         outcome.state = msg::DONE;
         outcome.message = fmt::format("{} tasks, {} frames", r.tasks().size(), emitter->count());
+        if (!seq.complete) { // an interaction ended short of its goal body: the motion is still whole
+            outcome.message += fmt::format("; {}", seq.message);
+        }
     } catch (const Cancelled&) {
         emitter->finish(false);
         outcome.state = msg::CANCELLED;
         outcome.message = fmt::format("cancelled during task {}", task);
+    } catch (const im::MotionError& e) {
+        if (emitter) {
+            emitter->finish(false);
+        }
+        outcome.state = msg::FAILED;
+        outcome.error = msg::BAD_REQUEST;
+        outcome.message = fmt::format("task {}: {}", task, e.what());
     } catch (const Unreached& e) {
         emitter->finish(false);
         outcome.state = msg::FAILED;

@@ -145,7 +145,8 @@ std::optional<Rejection> validate_in_scene(const msg::SynthesisRequest& r, const
                                  std::nullopt};
             }
         }
-        if (t.kind() == msg::WALK_TO) {
+        // Sitting or lying down starts with a walk to the object when it is out of reach.
+        if (t.kind() == msg::WALK_TO || t.kind() == msg::SIT_ON || t.kind() == msg::LIE_ON) {
             const Eigen::Vector2d goal = t.object_id().empty() ? Eigen::Vector2d(t.point().x(), t.point().y())
                                                                : s.approach(*s.find(t.object_id()));
             const geometry::PathResult p = query.find(at, goal);

@@ -1,9 +1,13 @@
 // Goal bodies on the project's furniture: seated on chairs and sofas, lying on beds, settled on
 // the surface without going into the object or the floor, facing the way the affordance says.
 #include <inhabit/geometry/furniture.hpp>
+#include <inhabit/motion/error.hpp>
 #include <inhabit/motion/goal_body.hpp>
 
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
 
 namespace ig = inhabit::geometry;
 namespace im = inhabit::motion;
@@ -17,7 +21,28 @@ ig::SdfGrid sdf_of(const ig::TriangleMesh& m)
     return ig::build_sdf(m, o);
 }
 
-TEST(GoalBody, SeatedOnChairsAndSofasWithoutPenetration)
+// The poses shipped in models/ (extracted from the mocap's sit and lie clips).
+const im::GoalPoses& shipped()
+{
+    static const im::GoalPoses p = im::read_goal_poses(INHABIT_SOURCE_DIR "/models/goal_poses.json");
+    return p;
+}
+
+// Every test runs with the built poses and with the shipped mocap poses.
+class GoalBody : public ::testing::TestWithParam<bool> {
+protected:
+    im::GoalBodyOptions options() const
+    {
+        im::GoalBodyOptions o;
+        o.poses = GetParam() ? &shipped() : nullptr;
+        return o;
+    }
+};
+
+INSTANTIATE_TEST_SUITE_P(Poses, GoalBody, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "mocap" : "built"; });
+
+TEST_P(GoalBody, SeatedOnChairsAndSofasWithoutPenetration)
 {
     const im::BodyModel body;
     for (const auto type : {ig::FurnitureType::chair, ig::FurnitureType::armchair, ig::FurnitureType::sofa,
@@ -26,34 +51,35 @@ TEST(GoalBody, SeatedOnChairsAndSofasWithoutPenetration)
             SCOPED_TRACE(ig::to_string(type) + " seed " + std::to_string(seed));
             const ig::FurnitureModel f = ig::make_furniture(type, seed);
             const ig::Affordances a = ig::find_affordances(f.mesh);
-            const auto goals = im::goal_bodies(body, a, sdf_of(f.mesh), ig::Action::sit);
+            const auto goals = im::goal_bodies(body, a, sdf_of(f.mesh), ig::Action::sit, options());
             ASSERT_FALSE(goals.empty());
             const im::GoalBody& g = goals.front();
             EXPECT_LT(g.penetration, 0.015) << "the body goes into the object or the floor";
             EXPECT_LT(g.gap, 0.02) << "the seat does not touch the surface";
             // The pelvis joint sits a little above the seat, over it.
             EXPECT_GT(g.pose.root.z(), f.params.seat_height + 0.02);
-            EXPECT_LT(g.pose.root.z(), f.params.seat_height + 0.15);
+            EXPECT_LT(g.pose.root.z(),
+                      f.params.seat_height + (GetParam() ? 0.2 : 0.15)); // mocap sits upright
             EXPECT_LT(g.pose.root.head<2>().norm(), 0.6 * std::max(f.params.width, f.params.depth));
             // Facing the front (−y) when there is a backrest; thighs forward.
             const im::JointTransforms j = body.joints(g.pose);
             const Eigen::Vector3d thigh =
                 j.position[im::index(im::Joint::left_knee)] - j.position[im::index(im::Joint::left_hip)];
             if (a.sit.front().backrest) {
-                EXPECT_LT(thigh.normalized().y(), -0.8) << thigh.transpose();
+                EXPECT_LT(thigh.normalized().y(), GetParam() ? -0.7 : -0.8) << thigh.transpose();
             }
             EXPECT_GT(g.score, 0.3);
         }
     }
 }
 
-TEST(GoalBody, LyingOnBedsOnTheBackHeadAtTheHeadboard)
+TEST_P(GoalBody, LyingOnBedsHeadAtTheHeadboard)
 {
     const im::BodyModel body;
     for (std::uint64_t seed = 1; seed <= 2; ++seed) {
         const ig::FurnitureModel f = ig::make_furniture(ig::FurnitureType::bed, seed);
         const ig::Affordances a = ig::find_affordances(f.mesh);
-        const auto goals = im::goal_bodies(body, a, sdf_of(f.mesh), ig::Action::lie);
+        const auto goals = im::goal_bodies(body, a, sdf_of(f.mesh), ig::Action::lie, options());
         ASSERT_FALSE(goals.empty());
         const im::GoalBody& g = goals.front();
         EXPECT_LT(g.penetration, 0.015);
@@ -67,8 +93,58 @@ TEST(GoalBody, LyingOnBedsOnTheBackHeadAtTheHeadboard)
     }
     // A chair offers nowhere to lie.
     const ig::FurnitureModel chair = ig::make_furniture(ig::FurnitureType::chair, 1);
-    EXPECT_TRUE(
-        im::goal_bodies(body, ig::find_affordances(chair.mesh), sdf_of(chair.mesh), ig::Action::lie).empty());
+    EXPECT_TRUE(im::goal_bodies(body, ig::find_affordances(chair.mesh), sdf_of(chair.mesh), ig::Action::lie,
+                                options())
+                    .empty());
+}
+
+TEST(GoalPoses, ShippedPosesAreSeatedAndLying)
+{
+    const im::BodyModel body;
+    ASSERT_GE(shipped().sit.size(), 3u);
+    ASSERT_GE(shipped().lie.size(), 1u);
+    for (const im::Pose& p : shipped().sit) {
+        const im::JointTransforms j = body.joints(p);
+        const Eigen::Vector3d spine =
+            j.position[im::index(im::Joint::neck)] - j.position[im::index(im::Joint::pelvis)];
+        const Eigen::Vector3d thigh =
+            j.position[im::index(im::Joint::left_knee)] - j.position[im::index(im::Joint::left_hip)];
+        EXPECT_GT(spine.normalized().z(), 0.7) << "upright";
+        EXPECT_LT(std::abs(thigh.normalized().z()), 0.6) << "thighs roughly level";
+        EXPECT_GT(thigh.y(), 0.15) << "the knees ahead (+y is the heading)";
+    }
+    for (const im::Pose& p : shipped().lie) {
+        const im::JointTransforms j = body.joints(p);
+        const Eigen::Vector3d spine =
+            j.position[im::index(im::Joint::neck)] - j.position[im::index(im::Joint::pelvis)];
+        EXPECT_LT(spine.normalized().z(), 0.71) << "lying";
+        EXPECT_GT(spine.normalized().y(), 0.5) << "the head along +y";
+    }
+}
+
+TEST(GoalPoses, FileRoundTripAndDamagedFiles)
+{
+    const auto dir = std::filesystem::temp_directory_path() / "inhabit-goal-poses-test";
+    std::filesystem::create_directories(dir);
+    im::write_goal_poses(dir / "p.json", shipped());
+    const im::GoalPoses back = im::read_goal_poses(dir / "p.json");
+    ASSERT_EQ(back.sit.size(), shipped().sit.size());
+    ASSERT_EQ(back.lie.size(), shipped().lie.size());
+    for (std::size_t k = 0; k < back.sit.size(); ++k) {
+        for (int j = 0; j < im::kNumJoints; ++j) {
+            EXPECT_LT(back.sit[k].local[static_cast<std::size_t>(j)].angularDistance(
+                          shipped().sit[k].local[static_cast<std::size_t>(j)]),
+                      1e-9);
+        }
+    }
+    EXPECT_THROW(im::read_goal_poses(dir / "missing.json"), im::MotionError);
+    std::ofstream(dir / "cut.json")
+        << R"({"format": "inhabit-goal-poses", "version": 1, "joints": 22, "sit": [[[1, 0)";
+    EXPECT_THROW(im::read_goal_poses(dir / "cut.json"), im::MotionError);
+    std::ofstream(dir / "bad.json")
+        << R"({"format": "inhabit-goal-poses", "version": 1, "joints": 22, "sit": [[[2, 0, 0, 0]]], "lie": []})";
+    EXPECT_THROW(im::read_goal_poses(dir / "bad.json"), im::MotionError);
+    std::filesystem::remove_all(dir);
 }
 
 } // namespace

@@ -127,9 +127,11 @@ public:
                     const fs::path& root = source / "data" / "scenes",
                     const std::vector<std::string>& env = {})
     {
-        std::vector<std::string> args{
-            (bin / "inhabitd").string(), "--domain", d.str(), "--scene-root", root.string(), "--models",
-            (source / "models").string()};
+        std::vector<std::string> args{(bin / "inhabitd").string(), "--domain", d.str(), "--scene-root",
+                                      root.string()};
+        if (std::find(extra.begin(), extra.end(), "--models") == extra.end()) {
+            args.insert(args.end(), {"--models", (source / "models").string()});
+        }
         args.insert(args.end(), extra.begin(), extra.end());
         log_ = temp_dir("logs") / ("inhabitd-" + std::to_string(counter_++) + ".log");
         process = std::make_unique<Process>(args, log_, env);
@@ -467,8 +469,8 @@ TEST(Service, AnswersEveryBadRequestAndKeepsServing)
     {
         msg::Task t;
         t.kind(msg::SIT_ON);
-        t.object_id("chair");
-        add("no interaction model", request({t}), msg::UNAVAILABLE, "interaction");
+        t.object_id("dining_table");
+        add("not afforded", request({t}), msg::NOT_AFFORDED, "cannot be sat on");
     }
     {
         auto r = request({walk(4, 1)});
@@ -539,6 +541,67 @@ TEST(Service, AnswersEveryBadRequestAndKeepsServing)
     auto ok = client->synthesize(request({walk(4.0, 1.0)}));
     EXPECT_EQ(final_status(ok).state(), msg::DONE);
     EXPECT_TRUE(server.process->running());
+}
+
+msg::Task task(msg::TaskKind kind, const std::string& object = {}, double seconds = 0)
+{
+    msg::Task t;
+    t.kind(kind);
+    t.object_id(object);
+    t.seconds(seconds);
+    return t;
+}
+
+TEST(Service, SitsDownHoldsAndStandsUp)
+{
+    const Domain d;
+    Server server(d);
+    auto client = connect(d);
+    Stream s;
+    // From the door: the walk to the chair is implied by sit_on.
+    auto f = client->synthesize(
+        request({task(msg::SIT_ON, "chair"), task(msg::WAIT, {}, 1.0), task(msg::STAND_UP)}), s.handlers());
+    const msg::Status st = final_status(f);
+    ASSERT_EQ(st.state(), msg::DONE) << st.message();
+    s.expect_complete(st.frames());
+    const std::lock_guard lock(s.m);
+    double lowest = 10;
+    std::size_t lowest_at = 0;
+    for (std::size_t i = 0; i < s.frames.size(); ++i) {
+        const auto& p = s.frames[i].root_position();
+        if (p.z() < lowest) {
+            lowest = p.z();
+            lowest_at = i;
+        }
+        if (i > 0) {
+            const auto& a = s.frames[i - 1].root_position();
+            EXPECT_LT(std::hypot(a.x() - p.x(), a.y() - p.y(), a.z() - p.z()), 0.1) << "jump at frame " << i;
+        }
+    }
+    const double standing = s.frames.front().root_position().z();
+    EXPECT_LT(lowest, standing - 0.2) << "never sat down";
+    EXPECT_LE(s.frames[lowest_at].task_index(), 1u) << "lowest while sitting down or holding";
+    EXPECT_GT(s.frames.back().root_position().z(), standing - 0.12) << "standing at the end";
+    EXPECT_EQ(s.frames.back().task_index(), 2u);
+}
+
+TEST(Service, AnswersUnavailableWithoutTheInteractionModels)
+{
+    const Domain d;
+    const fs::path models = temp_dir("locomotion-only-models");
+    for (const char* f : {"primitives_locomotion.pt", "policy_locomotion.pt"}) {
+        fs::copy_file(source / "models" / f, models / f, fs::copy_options::overwrite_existing);
+    }
+    Server server(d, {"--models", models.string()});
+    auto client = connect(d);
+    auto f = client->synthesize(request({task(msg::SIT_ON, "chair")}));
+    const msg::Status st = final_status(f);
+    EXPECT_EQ(st.state(), msg::FAILED);
+    EXPECT_EQ(st.error(), msg::UNAVAILABLE);
+    EXPECT_NE(st.message().find("policy_sit.pt"), std::string::npos) << st.message();
+    // Walking still works.
+    auto w = client->synthesize(request({walk(4.0, 1.0)}));
+    EXPECT_EQ(final_status(w).state(), msg::DONE);
 }
 
 TEST(Service, AFullQueueAnswersBusy)

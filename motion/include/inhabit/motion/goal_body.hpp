@@ -5,12 +5,14 @@
 // backrest while nothing penetrates, the knees bent so the feet reach the floor. Ranked by the
 // affordance's score and how cleanly the body fits.
 //
-// Interim: the seated and lying poses are built from the skeleton (hips and knees at right angles,
-// supine, arms by the sides), not yet taken from the end poses of mocap sit / lie clips.
+// The poses come from motion capture when given (GoalPoses: the end poses of sit-down and
+// lie-down clips, so goal bodies look like what the motion models can reach); otherwise they are
+// built from the skeleton (hips and knees at right angles, supine, arms by the sides).
 #include <inhabit/geometry/affordance.hpp>
 #include <inhabit/geometry/sdf.hpp>
 #include <inhabit/motion/body.hpp>
 
+#include <filesystem>
 #include <vector>
 
 namespace inhabit::motion {
@@ -23,9 +25,26 @@ struct GoalBody {
     double score = 0; ///< 0 … 1, best first
 };
 
+/// End poses of sitting down (`sit`) and lying down (`lie`) from motion capture: joint rotations,
+/// the root's rotation relative to its heading (sit: the way the body faces; lie: feet → head, both
+/// turned to +y) and the root at the origin.
+struct GoalPoses {
+    std::vector<Pose> sit, lie;
+    bool empty() const { return sit.empty() && lie.empty(); }
+};
+struct MocapDataset;
+/// The seated and lying moments of the dataset's original (not augmented) sit and lie clips: each
+/// clip's lowest pelvis, kept when it is a seat's height with the spine up (sit) or the spine
+/// within 45° of the floor (lie).
+GoalPoses extract_goal_poses(const MocapDataset& data, const BodyModel& body);
+/// JSON (models/goal_poses.json). Throws MotionError naming the file when it is missing or damaged.
+GoalPoses read_goal_poses(const std::filesystem::path& file);
+void write_goal_poses(const std::filesystem::path& file, const GoalPoses& poses);
+
 struct GoalBodyOptions {
     int max_goals = 6;
-    double contact = 0.005; ///< [m] settled when the contact vertices are this close to the surface
+    double contact = 0.005;           ///< [m] settled when the contact vertices are this close to the surface
+    const GoalPoses* poses = nullptr; ///< mocap templates; null or empty for the action: built poses
 };
 
 /// Goal bodies for `action` on an object with affordances `a` and SDF `sdf` (the object's own;
@@ -34,11 +53,13 @@ std::vector<GoalBody> goal_bodies(const BodyModel& body, const geometry::Afforda
                                   const geometry::SdfGrid& sdf, geometry::Action action,
                                   const GoalBodyOptions& options = {});
 
-/// The seated pose (hips and knees at right angles, arms down) with the pelvis at `pelvis`,
-/// facing `facing` (xy).
+/// The seated pose (hips and knees at right angles, arms down; or `pose`, a GoalPoses::sit entry,
+/// with its knees set to `knee`) with the pelvis at `pelvis`, facing `facing` (xy).
 Pose seated_pose(const Skeleton& s, const Eigen::Vector3d& pelvis, const Eigen::Vector2d& facing,
-                 double knee = 1.5708);
-/// Lying on the back, the head toward `head` (xy), the pelvis at `pelvis`.
-Pose lying_pose(const Skeleton& s, const Eigen::Vector3d& pelvis, const Eigen::Vector2d& head);
+                 double knee = 1.5708, const Pose* pose = nullptr);
+/// Lying on the back (or `pose`, a GoalPoses::lie entry), the head toward `head` (xy), the pelvis
+/// at `pelvis`.
+Pose lying_pose(const Skeleton& s, const Eigen::Vector3d& pelvis, const Eigen::Vector2d& head,
+                const Pose* pose = nullptr);
 
 } // namespace inhabit::motion

@@ -7,6 +7,7 @@
 #include <inhabit/geometry/scene.hpp>
 #include <inhabit/geometry/sdf.hpp>
 #include <inhabit/idl/Service.h>
+#include <inhabit/motion/sequence.hpp>
 
 #include <chrono>
 #include <filesystem>
@@ -33,9 +34,11 @@ struct LoadedScene {
     /// What can be done on an object: "sit", "lie" (interactable objects only).
     std::vector<std::string> affordances(const geometry::SceneObject& o) const;
     const geometry::SceneObject* find(const std::string& object_id) const { return scene.find(object_id); }
-    /// Where a body walking to the object stops: 0.7 m in front of its best seat (or lying place),
-    /// or else the walkable point closest to the centre of its footprint (on the loose navmesh).
+    /// Where a body walking to the object stops: 0.7 m in front of its best goal body (seated, or
+    /// lying), or else the walkable point closest to the centre of its footprint (loose navmesh).
     Eigen::Vector2d approach(const geometry::SceneObject& o) const;
+    /// The scene as the motion sequences see it (pointers into this scene).
+    motion::ActivityScene activity_scene() const;
 };
 
 struct RegistryOptions {

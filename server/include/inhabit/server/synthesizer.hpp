@@ -1,9 +1,10 @@
 #pragma once
-// Runs one synthesis request: the character's task list, task after task, as one continuous motion
-// (each task starts from the last two frames of the one before), handing every frame on as soon as
+// Runs one synthesis request: the character's task list as one continuous motion (motion/sequence.hpp:
+// each task starts from the last two frames of the one before), handing every frame on as soon as
 // the search has made it final. Knows nothing of DDS: the service publishes what it is given.
 #include <inhabit/idl/Service.h>
 #include <inhabit/motion/locomotion.hpp>
+#include <inhabit/motion/sequence.hpp>
 #include <inhabit/server/scene_registry.hpp>
 
 #include <atomic>
@@ -36,15 +37,16 @@ struct SynthesisOutcome {
 
 class Synthesizer {
 public:
-    /// Loads the models found in `models_dir` (primitives_locomotion.pt + policy_locomotion.pt);
-    /// tasks whose models are missing are reported unavailable, never faked.
+    /// Loads the models found in `models_dir` (motion::ActivityModels::load); tasks whose models
+    /// are missing are reported unavailable, never faked.
     static Synthesizer load(const std::filesystem::path& models_dir);
-    explicit Synthesizer(std::shared_ptr<const motion::Locomotion> locomotion);
+    explicit Synthesizer(motion::ActivityModels models);
 
     /// Why this server cannot synthesize `kind`, or nothing when it can.
     std::optional<std::string> unavailable(msg::TaskKind kind) const;
     double fps() const { return 40.0; }
-    bool has_locomotion() const { return locomotion_ != nullptr; }
+    bool has_locomotion() const { return models_.locomotion != nullptr; }
+    const motion::ActivityModels& models() const { return models_; }
 
     /// Synthesizes the request (already validated against `scene`). `stop` is polled between
     /// frames: when it becomes true the run ends with state CANCELLED. Never throws for a request's
@@ -56,7 +58,7 @@ public:
     static msg::SkeletonDescription skeleton(const msg::SynthesisRequest& request, double fps);
 
 private:
-    std::shared_ptr<const motion::Locomotion> locomotion_;
+    motion::ActivityModels models_;
 };
 
 /// Search options for a request's budget (0 fields keep the server's defaults).

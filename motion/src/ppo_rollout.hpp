@@ -1,0 +1,42 @@
+#pragma once
+// Internal: what every PPO trainer of a task needs around GaussianPolicy and PpoTrainer — the
+// samples of a rollout, their GAE batch and the checkpoint files (policy, optimiser, progress) —
+// shared by the locomotion and interaction training.
+#include <inhabit/motion/policy.hpp>
+
+#include <filesystem>
+#include <string_view>
+#include <vector>
+
+namespace inhabit::motion::detail {
+
+struct RolloutSamples {
+    std::vector<float> states, actions, log_probs, values, rewards;
+    /// Appends row `b` of a policy step; returns the sample's index.
+    std::size_t add(const RowMatrixf& states_in, const PolicyOutput& act, Eigen::Index b, float reward);
+    std::size_t size() const { return rewards.size(); }
+};
+
+/// The PPO batch: GAE(γ, λ) along each episode (its sample indices in order), rewards multiplied by
+/// `scale`; `bootstrap` is V of where each episode stopped (0 when it terminated).
+PpoBatch ppo_batch(const RolloutSamples& s, int input_dim, int action_dim,
+                   const std::vector<std::vector<std::size_t>>& episodes, const std::vector<float>& bootstrap,
+                   float scale, float gamma, float lambda);
+
+/// A training run's checkpoint: `file` (the policy), `file.optim` and `file.state` (last iteration).
+class TrainingCheckpoint {
+public:
+    TrainingCheckpoint(std::filesystem::path file, std::string_view task);
+    /// With `resume` and a checkpoint on disk, loads the policy (which must have the shape of
+    /// `policy`) and returns the iteration to continue from; otherwise 1.
+    int resume(GaussianPolicy& policy, bool resume) const;
+    /// Loads the optimiser state when continuing (`first_iteration` > 1) and there is one.
+    void resume(PpoTrainer& trainer, int first_iteration) const;
+    void save(const GaussianPolicy& policy, const PpoTrainer& trainer, int iteration) const;
+
+private:
+    std::filesystem::path file_, optim_, state_;
+    std::string task_;
+};
+
+} // namespace inhabit::motion::detail
