@@ -247,7 +247,8 @@ GoalPoses extract_goal_poses(const MocapDataset& data, const BodyModel& body)
                                       j.position[static_cast<std::size_t>(index(Joint::pelvis))];
         const double up = spine.normalized().z();
         Eigen::Vector2d heading;
-        if (lie && up < std::sqrt(0.5)) {
+        // Lying flat only: a body propped on its elbows makes a goal that floats over the bed.
+        if (lie && up < 0.5 && lowest < 0.2) {
             heading = spine.head<2>(); // feet → head
         } else if (sit && up > 0.7 && lowest > 0.3 && lowest < 0.75) {
             heading = BodyFrame::from_joints(j).rotation.col(1).head<2>();
@@ -262,7 +263,7 @@ GoalPoses extract_goal_poses(const MocapDataset& data, const BodyModel& body)
             Eigen::Quaterniond(Eigen::AngleAxisd(-yaw_of(heading.normalized()), Eigen::Vector3d::UnitZ())) *
             best.local[0];
         t.root.setZero();
-        (lie && up < std::sqrt(0.5) ? out.lie : out.sit).push_back(t);
+        (lie && up < 0.5 && lowest < 0.2 ? out.lie : out.sit).push_back(t);
     }
     return out;
 }

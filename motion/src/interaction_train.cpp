@@ -137,15 +137,19 @@ InteractionTrainReport train_interaction(GaussianPolicy& policy, const Primitive
             const std::size_t g = pick(e.object->goals.size());
             const GoalBody& goal = e.object->goals[g];
             const Eigen::Vector2d approach = e.object->approach[g];
-            const Eigen::Vector2d at =
-                detail::interaction_start(body, goal, approach, e.object->sdf, o.start, rng);
             e.reverse = u(rng) < o.reverse_probability;
+            const bool near = !e.reverse && u(rng) < o.near_probability;
+            const Eigen::Vector2d at =
+                detail::interaction_start(body, goal, approach, e.object->sdf, near ? o.near : o.start, rng);
             if (e.reverse) {
                 // Stand up: from the goal body to a standing body where a forward episode starts.
                 e.seed = {goal.pose};
                 e.goal = standing_goal(body, at, approach, &e.object->sdf);
             } else {
-                const double yaw = (2.0 * u(rng) - 1.0) * std::numbers::pi;
+                // Near: the back to the goal body; else any heading.
+                const double yaw =
+                    near ? std::atan2(-approach.x(), approach.y()) + (2.0 * u(rng) - 1.0) * o.near.max_angle
+                         : (2.0 * u(rng) - 1.0) * std::numbers::pi;
                 Pose p;
                 if (o.start_poses.empty() || u(rng) < o.standing_probability) {
                     p = standing_pose(body.skeleton(), at.x(), at.y(), yaw);

@@ -119,6 +119,11 @@ int main(int argc, char** argv)
         ->add_option("--w-target", w_target,
                      "weight of the goal-marker reward (the reference's 1; see the model card)")
         ->capture_default_str();
+    inter
+        ->add_option("--near", io.near_probability,
+                     "share of sit / lie episodes that start close with the back to the goal (curriculum)")
+        ->check(CLI::Range(0.0, 1.0))
+        ->capture_default_str();
     inter->add_option("--objects", objects.objects, "parametric training objects")->capture_default_str();
     inter
         ->add_option("--vertex-stride", io.vertex_stride, "every n-th body vertex for the penetration reward")

@@ -373,8 +373,8 @@ bool run_service(const char* argv0, const std::filesystem::path& scene_file, con
         fmt::print("  scene {}: {} objects, loose navmesh {:.1f} m² ({})\n", info.scene_id(),
                    info.objects().size(), info.loose().area(),
                    info.from_cache() ? "preloaded" : "loaded now");
-        // The paper's teaser: sit on the stool, then on the chair, then lie down on the sofa (each
-        // walk there implied by the sit_on / lie_on that follows).
+        // The paper's teaser: sit on the stool, then on the chair, then lie down — on the bed: the
+        // demo sofa's cushions are too short between the armrests for a clean lying goal body.
         msg::SynthesisRequest r;
         r.scene_id(info.scene_id());
         r.character().character_id("demo");
@@ -391,10 +391,10 @@ bool run_service(const char* argv0, const std::filesystem::path& scene_file, con
         };
         r.tasks({task(msg::WALK_TO, "stool"), task(msg::SIT_ON, "stool"), task(msg::WAIT, "", 2.0),
                  task(msg::STAND_UP, ""), task(msg::WALK_TO, "chair"), task(msg::SIT_ON, "chair"),
-                 task(msg::WAIT, "", 2.0), task(msg::STAND_UP, ""), task(msg::WALK_TO, "sofa"),
-                 task(msg::LIE_ON, "sofa"), task(msg::WAIT, "", 2.0)});
+                 task(msg::WAIT, "", 2.0), task(msg::STAND_UP, ""), task(msg::WALK_TO, "bed"),
+                 task(msg::LIE_ON, "bed"), task(msg::WAIT, "", 2.0)});
         fmt::print("  request (the teaser): walk_to stool, sit_on stool, wait 2 s, stand_up, walk_to chair, "
-                   "sit_on chair, wait 2 s, stand_up, walk_to sofa, lie_on sofa, wait 2 s\n");
+                   "sit_on chair, wait 2 s, stand_up, walk_to bed, lie_on bed, wait 2 s\n");
         im::Motion teaser; // the streamed frames as poses, for the viewer and the plot
         ic::StreamFiles files(out_dir / "inhabit-demo-service.bvh", out_dir / "inhabit-demo-service.jsonl");
         std::mutex m;

@@ -102,7 +102,7 @@ TEST(GoalPoses, ShippedPosesAreSeatedAndLying)
 {
     const im::BodyModel body;
     ASSERT_GE(shipped().sit.size(), 3u);
-    ASSERT_GE(shipped().lie.size(), 1u);
+    // The one lie clip in the data ends propped on the elbows: lying goals use the built pose.
     for (const im::Pose& p : shipped().sit) {
         const im::JointTransforms j = body.joints(p);
         const Eigen::Vector3d spine =
@@ -117,7 +117,7 @@ TEST(GoalPoses, ShippedPosesAreSeatedAndLying)
         const im::JointTransforms j = body.joints(p);
         const Eigen::Vector3d spine =
             j.position[im::index(im::Joint::neck)] - j.position[im::index(im::Joint::pelvis)];
-        EXPECT_LT(spine.normalized().z(), 0.71) << "lying";
+        EXPECT_LT(spine.normalized().z(), 0.5) << "lying";
         EXPECT_GT(spine.normalized().y(), 0.5) << "the head along +y";
     }
 }

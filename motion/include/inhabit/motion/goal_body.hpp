@@ -34,8 +34,8 @@ struct GoalPoses {
 };
 struct MocapDataset;
 /// The seated and lying moments of the dataset's original (not augmented) sit and lie clips: each
-/// clip's lowest pelvis, kept when it is a seat's height with the spine up (sit) or the spine
-/// within 45° of the floor (lie).
+/// clip's lowest pelvis, kept when it is a seat's height with the spine up (sit), or lying flat:
+/// the pelvis below 0.2 m and the spine within 30° of the floor (lie).
 GoalPoses extract_goal_poses(const MocapDataset& data, const BodyModel& body);
 /// JSON (models/goal_poses.json). Throws MotionError naming the file when it is missing or damaged.
 GoalPoses read_goal_poses(const std::filesystem::path& file);

@@ -211,6 +211,12 @@ struct InteractionTrainOptions {
     PpoOptions ppo;
     std::optional<InteractionRewardWeights> weights; ///< empty: InteractionRewardWeights::training(action)
     StartSampling start;
+    /// Curriculum: this share of the sit / lie episodes starts close (`near`), standing with its
+    /// back to the goal body (±30°), where only the sitting or lying down itself is left to learn.
+    /// Without it the policy learned to walk up to the seat and stand there (measured: no forward
+    /// episode ended within 0.15 m after 700 iterations, while stand-up episodes reached 60 %).
+    double near_probability = 0.3;
+    StartSampling near{0.25, 0.5, 0.5236};
     std::vector<Pose> start_poses;      ///< world poses to start from; empty: standing
     double standing_probability = 0.25; ///< otherwise a random pose of start_poses
     std::uint64_t seed = 1;
