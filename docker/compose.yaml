@@ -29,15 +29,19 @@ services:
       - --start
       - 3,0.4
       - --task
-      - walk_to:stool
+      - sit_on:stool
       - --task
-      - wait:1
+      - wait:2
       - --task
-      - walk_to:chair
+      - stand_up
       - --task
-      - wait:1
+      - sit_on:chair
       - --task
-      - walk_to:sofa
+      - wait:2
+      - --task
+      - stand_up
+      - --task
+      - lie_on:bed
       - --bvh
       - /out/demo-sequence.bvh
       - --jsonl

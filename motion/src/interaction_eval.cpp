@@ -152,7 +152,7 @@ InteractionEvalRow evaluate_interaction(const InteractionPolicy& policy,
             const std::vector<Pose> seed(m.frames.end() - 2, m.frames.end());
             const InteractionResult up =
                 policy.run(seed, standing_goal(body, stand_at, obj.approach[g], &obj.sdf), o.stand,
-                           o.seed + 104729u * episode + 1, o.stand.stop_distance);
+                           o.seed + 104729u * episode + 1, o.stand_success_distance);
             m.frames.insert(m.frames.end(), up.motion.frames.begin() + 2, up.motion.frames.end());
             const double moving = m.duration() - hold / 40.0;
             row.time += moving;
@@ -193,6 +193,7 @@ SequenceEvalRow evaluate_sequences(const ActivityModels& models, const SequenceE
     SequenceEvalRow row;
     row.name = name;
     double compute = 0, motion_seconds = 0;
+    double sat = 0, sits = 0, lay = 0, lies = 0, stood = 0, stands = 0;
     constexpr std::array<Joint, 4> feet{Joint::left_ankle, Joint::left_foot, Joint::right_ankle,
                                         Joint::right_foot};
     for (int i = 0; i < o.rooms; ++i) {
@@ -254,7 +255,20 @@ SequenceEvalRow evaluate_sequences(const ActivityModels& models, const SequenceE
         const Pose start = standing_pose(body.skeleton(), at.x(), at.y(), u(rng));
         const SequenceResult r = run_sequence(models, as, {start}, acts, o.sequence, o.seed + room_seed);
         double walk_frames = 0, walk_in = 0;
+        bool walks = true;
         for (const StageReport& s : r.stages) {
+            const auto count = [&](double& reached, double& total) {
+                total += 1;
+                reached += s.reached ? 1.0 : 0.0;
+            };
+            if (s.kind == ActivityKind::sit_on) {
+                count(sat, sits);
+            } else if (s.kind == ActivityKind::lie_on) {
+                count(lay, lies);
+            } else if (s.kind == ActivityKind::stand_up && s.frames > 0) {
+                count(stood, stands);
+            }
+            walks = walks && (s.reached || s.kind != ActivityKind::walk_to);
             if (s.kind != ActivityKind::walk_to) {
                 continue;
             }
@@ -281,6 +295,12 @@ SequenceEvalRow evaluate_sequences(const ActivityModels& models, const SequenceE
         row.penetration.mean_smplx += p.mean_smplx;
         row.penetration.max_smplx += p.max_smplx;
         row.complete += r.complete ? 1.0 : 0.0;
+        // Ran to the end: no walk stopped it and every activity has its stage.
+        std::size_t last_activity = 0;
+        for (const StageReport& s : r.stages) {
+            last_activity = std::max(last_activity, s.activity);
+        }
+        row.finished += walks && !r.stages.empty() && last_activity + 1 == acts.size() ? 1.0 : 0.0;
         compute += r.seconds;
         motion_seconds += r.motion.duration();
     }
@@ -288,11 +308,14 @@ SequenceEvalRow evaluate_sequences(const ActivityModels& models, const SequenceE
         throw MotionError("sequence evaluation: no room with an object to sit or lie on");
     }
     const double n = row.sequences;
-    for (double* v :
-         {&row.activities, &row.time, &row.contact, &row.in_navmesh, &row.penetration.mean,
-          &row.penetration.max, &row.penetration.mean_smplx, &row.penetration.max_smplx, &row.complete}) {
+    for (double* v : {&row.activities, &row.time, &row.contact, &row.in_navmesh, &row.penetration.mean,
+                      &row.penetration.max, &row.penetration.mean_smplx, &row.penetration.max_smplx,
+                      &row.complete, &row.finished}) {
         *v /= n;
     }
+    row.sat = sits > 0 ? sat / sits : 0.0;
+    row.lay = lies > 0 ? lay / lies : 0.0;
+    row.stood = stands > 0 ? stood / stands : 0.0;
     row.compute_per_motion_second = compute / std::max(motion_seconds, 1e-9);
     return row;
 }

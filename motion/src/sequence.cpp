@@ -232,10 +232,10 @@ public:
     }
 
     void interact(const InteractionPolicy& policy, const InteractionGoal& goal,
-                  const InteractionSearchOptions& so, std::size_t stage, std::size_t activity)
+                  const InteractionSearchOptions& so, double success, std::size_t stage, std::size_t activity)
     {
         const std::vector<Pose> seed_poses = seed();
-        const InteractionResult r = policy.run(seed_poses, goal, so, stage_seed(), o_.success_distance);
+        const InteractionResult r = policy.run(seed_poses, goal, so, stage_seed(), success);
         append({r.motion.frames.data() + seed_poses.size(), r.motion.frames.size() - seed_poses.size()},
                activity, 1.0);
         StageReport& s = result_.stages[stage];
@@ -252,7 +252,7 @@ public:
             const Eigen::Vector2d target =
                 scene_.navmeshes != nullptr ? scene_.navmeshes->loose.closest_point(at).point : at;
             const InteractionGoal goal = standing_goal(body(), target, posture_.approach, posture_.sdf);
-            interact(policy(posture_.action), goal, o_.stand, stage, activity);
+            interact(policy(posture_.action), goal, o_.stand, o_.stand_success_distance, stage, activity);
             posture_.seated = false;
         }
         end(stage);
@@ -278,8 +278,8 @@ public:
             return false;
         }
         const std::size_t stage = begin(a.kind, activity, false);
-        interact(policy(action), interaction_goal(body(), g->body.pose, object->sdf), o_.settle, stage,
-                 activity);
+        interact(policy(action), interaction_goal(body(), g->body.pose, object->sdf), o_.settle,
+                 o_.success_distance, stage, activity);
         end(stage);
         posture_ = {true, action, g->body.pose.root, g->approach, object->sdf};
         return true;

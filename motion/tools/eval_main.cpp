@@ -69,13 +69,16 @@ std::string markdown(const std::vector<im::SequenceEvalRow>& rows)
 {
     std::string s =
         "| method | sequences | activities | time [s] | contact | in-navmesh feet (walking) | pene. mean "
-        "(SMPL-X scale) | pene. max (SMPL-X scale) | complete | compute / motion s "
-        "|\n|---|---|---|---|---|---|---|---|---|---|\n";
+        "(SMPL-X scale) | pene. max (SMPL-X scale) | ran to the end | sat down | lay down | stood up | "
+        "every goal reached | compute / motion s "
+        "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& r : rows) {
         s += fmt::format(
-            "| {} | {} | {:.1f} | {:.2f} | {:.3f} | {:.3f} | {:.2f} | {:.2f} | {:.1f} % | {:.3f} |\n", r.name,
-            r.sequences, r.activities, r.time, r.contact, r.in_navmesh, r.penetration.mean_smplx,
-            r.penetration.max_smplx, 100.0 * r.complete, r.compute_per_motion_second);
+            "| {} | {} | {:.1f} | {:.2f} | {:.3f} | {:.3f} | {:.2f} | {:.2f} | {:.1f} % | {:.1f} % | "
+            "{:.1f} % | {:.1f} % | {:.1f} % | {:.3f} |\n",
+            r.name, r.sequences, r.activities, r.time, r.contact, r.in_navmesh, r.penetration.mean_smplx,
+            r.penetration.max_smplx, 100.0 * r.finished, 100.0 * r.sat, 100.0 * r.lay, 100.0 * r.stood,
+            100.0 * r.complete, r.compute_per_motion_second);
     }
     return s;
 }
@@ -247,6 +250,10 @@ int main(int argc, char** argv)
                              {"contact", r.contact},
                              {"in_navmesh_walking", r.in_navmesh},
                              {"penetration", to_json(r.penetration)},
+                             {"finished", r.finished},
+                             {"sat", r.sat},
+                             {"lay", r.lay},
+                             {"stood", r.stood},
                              {"complete", r.complete},
                              {"compute_per_motion_second", r.compute_per_motion_second}});
             }

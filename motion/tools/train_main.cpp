@@ -41,6 +41,45 @@ std::vector<im::Pose> start_poses(const fs::path& data_file, std::size_t count, 
     return out;
 }
 
+// Keeps the policy of the best 20-iteration mean of a distance (PPO's return is noisy): saves it
+// to `file` whenever that mean improves, and at the end when no window was ever full.
+class BestPolicy {
+public:
+    BestPolicy(const im::GaussianPolicy& policy, fs::path file) : policy_(policy), file_(std::move(file)) {}
+    void offer(double distance, int iteration)
+    {
+        window_.push_back(distance);
+        if (window_.size() > 20) {
+            window_.erase(window_.begin());
+        }
+        const double mean =
+            std::accumulate(window_.begin(), window_.end(), 0.0) / static_cast<double>(window_.size());
+        if (window_.size() == 20 && mean < best_) {
+            best_ = mean;
+            iteration_ = iteration;
+            policy_.save(file_);
+        }
+    }
+    void finish(const char* what, double seconds, std::size_t iterations) const
+    {
+        if (iteration_ == 0) {
+            policy_.save(file_);
+            fmt::print("wrote {} (the last iteration: too few for a 20-iteration mean) after {}\n",
+                       file_.string(), duration(seconds));
+        } else {
+            fmt::print("wrote {} (iteration {}, 20-iteration mean {} {:.3f} m) after {} ({} iterations)\n",
+                       file_.string(), iteration_, what, best_, duration(seconds), iterations);
+        }
+    }
+
+private:
+    const im::GaussianPolicy& policy_;
+    fs::path file_;
+    std::vector<double> window_;
+    double best_ = std::numeric_limits<double>::max();
+    int iteration_ = 0;
+};
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -200,9 +239,7 @@ int main(int argc, char** argv)
                 tsv << "iteration\tmean_reward\tmean_return\tsuccess\tfinal_distance\tstand_up_success\t"
                        "contact_feet\ttarget\tpenetration\tapprox_kl\tkl_prior\tvalue_loss\n";
             }
-            std::vector<double> window;
-            double best = std::numeric_limits<double>::max();
-            int best_iteration = 0;
+            BestPolicy best(policy, out);
             const im::InteractionTrainReport report =
                 im::train_interaction(policy, primitives, objs, io, [&](const im::InteractionIteration& r) {
                     fmt::print(
@@ -220,29 +257,9 @@ int main(int argc, char** argv)
                                        r.terms.target, r.terms.penetration, r.ppo.approx_kl, r.ppo.kl_prior,
                                        r.ppo.value_loss);
                     tsv.flush();
-                    // Keep the policy of the best 20-iteration mean final distance to the goal body.
-                    window.push_back(r.mean_final_distance);
-                    if (window.size() > 20) {
-                        window.erase(window.begin());
-                    }
-                    const double mean = std::accumulate(window.begin(), window.end(), 0.0) /
-                                        static_cast<double>(window.size());
-                    if (window.size() == 20 && mean < best) {
-                        best = mean;
-                        best_iteration = r.iteration;
-                        policy.save(out);
-                    }
+                    best.offer(r.mean_final_distance, r.iteration);
                 });
-            if (best_iteration == 0) {
-                policy.save(out);
-                fmt::print("wrote {} (the last iteration: too few for a 20-iteration mean) after {}\n",
-                           out.string(), duration(report.seconds));
-            } else {
-                fmt::print("wrote {} (iteration {}, 20-iteration mean final distance {:.3f} m) after {} ({} "
-                           "iterations)\n",
-                           out.string(), best_iteration, best, duration(report.seconds),
-                           report.iterations.size());
-            }
+            best.finish("final distance", report.seconds, report.iterations.size());
         } catch (const std::exception& e) {
             fmt::print(stderr, "inhabit-train: {}\n", e.what());
             return 1;
@@ -280,9 +297,7 @@ int main(int argc, char** argv)
             tsv << "iteration\tmean_reward\tmean_return\tsuccess\tmin_distance\tsteps\tapprox_kl\tkl_"
                    "prior\tvalue_loss\n";
         }
-        std::vector<double> window;
-        double best = std::numeric_limits<double>::max();
-        int best_iteration = 0;
+        BestPolicy best(policy, out);
         const im::LocomotionTrainReport report =
             im::train_locomotion(policy, primitives, rooms, o, [&](const im::LocomotionIteration& r) {
                 fmt::print("iter {:5}/{}  reward {:6.3f}  return {:7.2f}  success {:5.1f}%  min dist {:5.2f} "
@@ -300,25 +315,9 @@ int main(int argc, char** argv)
                                    r.mean_min_distance, r.mean_steps, r.ppo.approx_kl, r.ppo.kl_prior,
                                    r.ppo.value_loss);
                 tsv.flush();
-                // Keep the policy of the best 20-iteration mean goal distance: PPO's return is noisy.
-                window.push_back(r.mean_min_distance);
-                if (window.size() > 20) {
-                    window.erase(window.begin());
-                }
-                const double mean =
-                    std::accumulate(window.begin(), window.end(), 0.0) / static_cast<double>(window.size());
-                if (window.size() == 20 && mean < best) {
-                    best = mean;
-                    best_iteration = r.iteration;
-                    policy.save(out);
-                }
+                best.offer(r.mean_min_distance, r.iteration);
             });
-        if (best_iteration == 0) {
-            policy.save(out);
-        }
-        fmt::print(
-            "wrote {} (iteration {}, 20-iteration mean goal distance {:.3f} m) after {} ({} iterations)\n",
-            out.string(), best_iteration, best, duration(report.seconds), report.iterations.size());
+        best.finish("goal distance", report.seconds, report.iterations.size());
     } catch (const std::exception& e) {
         fmt::print(stderr, "inhabit-train: {}\n", e.what());
         return 1;

@@ -132,7 +132,8 @@ TEST(InteractionPolicy, SitsDownOnAChairThenStandsUp)
     const double standing_pelvis = start.root.z();
     const im::InteractionResult down = sit.run({start}, im::interaction_goal(body, goal.pose, &chair.sdf),
                                                im::InteractionSearchOptions::settle(), 5);
-    ASSERT_EQ(down.motion.frames.size(), 1u + 15u * 8u + 1u) << "1 start frame, 9 + 14 × 8 generated";
+    ASSERT_EQ((down.motion.frames.size() - 2) % 8, 0u) << "1 start frame, 9 + 8 per further primitive";
+    EXPECT_LE(down.primitives, 30);
     EXPECT_LT(down.final_distance, 0.2) << down.message;
     const im::Pose& seated = down.motion.frames.back();
     EXPECT_LT(seated.root.z(), standing_pelvis - 0.2) << "the pelvis came down onto the seat";

@@ -100,21 +100,25 @@ struct InteractionSearchOptions {
     int root_samples = 32; ///< latents tried for the first primitive (the reference's 128)
     int children = 4;      ///< latents tried per kept node at later levels
     int keep = 4;          ///< best nodes kept per level
-    int max_depth = 15;    ///< primitives
+    int max_depth = 30;    ///< primitives
     /// [m] stop once the best node's mean marker–goal-marker distance is below this; < 0: never
-    /// (sitting and lying use all max_depth primitives and end at the best leaf).
-    double stop_distance = -1.0;
+    /// (use all max_depth primitives and end at the best leaf, as the reference sits and lies).
+    double stop_distance = 0.1;
     bool use_policy_mean = false;
     bool lock_feet = true;
     InteractionRewardWeights weights = InteractionRewardWeights::search();
-    /// Reference §4: sit / lie down 15 primitives, never stop early.
+    /// Sit / lie down: up to 30 primitives (7.5 s), done within 0.1 m. The reference searches 15
+    /// and never stops early; our primitives lower the pelvis more slowly (measured on a chair from
+    /// 0.3 and 0.8 m: after 15 primitives the pelvis was still 0.2 m above the seat, after 30 it sat
+    /// within 0.1 m of the goal body).
     static InteractionSearchOptions settle() { return {}; }
-    /// Reference §4: stand up in ≤ 10 primitives, done within 0.3 m.
+    /// Stand up: up to 20 primitives, done within 0.2 m (the reference: 10 and 0.2-0.3 m; ours need
+    /// longer for the same reason as sitting down).
     static InteractionSearchOptions stand_up()
     {
         InteractionSearchOptions o;
-        o.max_depth = 10;
-        o.stop_distance = 0.3;
+        o.max_depth = 20;
+        o.stop_distance = 0.2;
         return o;
     }
 };

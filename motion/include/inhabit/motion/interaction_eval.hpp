@@ -29,7 +29,8 @@ struct InteractionEvalOptions {
     InteractionSearchOptions settle = InteractionSearchOptions::settle();
     InteractionSearchOptions stand = InteractionSearchOptions::stand_up();
     double success_distance = 0.15; ///< [m] mean marker–goal-marker distance at the end of sitting down
-    double stand_distance = 0.6;    ///< [m] the stand-up point in front of the seat
+    double stand_success_distance = 0.25; ///< [m] the same at the end of standing up
+    double stand_distance = 0.6;          ///< [m] the stand-up point in front of the seat
     std::uint64_t seed = 11;
 };
 
@@ -73,7 +74,9 @@ struct SequenceEvalRow {
     double contact = 0;
     double in_navmesh = 0; ///< frames of walking stages with all four foot joints on the tight navmesh
     PenetrationStats penetration;
-    double complete = 0; ///< sequences whose every stage reached its goal
+    double finished = 0;                ///< sequences that ran every activity (no walk failed to arrive)
+    double complete = 0;                ///< sequences whose every stage reached its goal
+    double sat = 0, lay = 0, stood = 0; ///< of the sit / lie / stand-up stages, those that reached theirs
     double compute_per_motion_second = 0;
 };
 
