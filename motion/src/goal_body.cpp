@@ -65,6 +65,23 @@ Pose placed(const Pose& t, const Eigen::Vector3d& pelvis, double yaw)
     return p;
 }
 
+// Knees drawn up: the hips flexed by half of `bend`, the knees by all of it.
+Pose knees_up(Pose p, double bend)
+{
+    if (bend <= 0.0) {
+        return p;
+    }
+    for (const Joint j : {Joint::left_hip, Joint::right_hip}) {
+        auto& q = p.local[static_cast<std::size_t>(index(j))];
+        q = q * Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * bend, Eigen::Vector3d::UnitX()));
+    }
+    for (const Joint j : {Joint::left_knee, Joint::right_knee}) {
+        auto& q = p.local[static_cast<std::size_t>(index(j))];
+        q = q * Eigen::Quaterniond(Eigen::AngleAxisd(-bend, Eigen::Vector3d::UnitX()));
+    }
+    return p;
+}
+
 } // namespace
 
 Pose seated_pose(const Skeleton& s, const Eigen::Vector3d& pelvis, const Eigen::Vector2d& facing, double knee,
@@ -138,18 +155,20 @@ std::vector<GoalBody> goal_bodies(const BodyModel& body, const geometry::Afforda
             combos.emplace_back(&places[k], t);
         }
     }
-    for (const auto& [aff_ptr, tmpl] : combos) {
-        const geometry::Affordance& aff = *aff_ptr;
+    // One goal body: lowered onto the place, settled, scored. Lying, the pelvis may be moved
+    // `shift` toward the head and the knees drawn up by `bend`.
+    const auto settle = [&](const geometry::Affordance& aff, const Pose* tmpl, double bend, double shift) {
         // While settling, the shins point forward (knees at 35°) so the feet cannot reach the floor
         // before the seat does; the knees are set for the floor afterwards.
         const auto make = [&](const Eigen::Vector3d& pelvis) {
             return action == geometry::Action::sit ? seated_pose(s, pelvis, aff.facing, 0.6, tmpl)
-                                                   : lying_pose(s, pelvis, aff.facing, tmpl);
+                                                   : knees_up(lying_pose(s, pelvis, aff.facing, tmpl), bend);
         };
         // Lower from well above the surface until the contact vertices touch it.
         // Seated: start over the middle of the seat (the buttocks reach ~10 cm behind the hip joints
         // and would catch the top of a backrest) and slide back after touching down.
-        Eigen::Vector3d pelvis = aff.pelvis + Eigen::Vector3d(0, 0, 0.35);
+        Eigen::Vector3d pelvis =
+            aff.pelvis + Eigen::Vector3d(shift * aff.facing.x(), shift * aff.facing.y(), 0.35);
         if (action == geometry::Action::sit && aff.backrest) {
             pelvis += 0.12 * Eigen::Vector3d(aff.facing.x(), aff.facing.y(), 0);
         }
@@ -202,7 +221,25 @@ std::vector<GoalBody> goal_bodies(const BodyModel& body, const geometry::Afforda
         g.gap = f.gap;
         g.score = aff.score * std::clamp(1.0 - f.penetration / 0.03, 0.0, 1.0) *
                   std::clamp(1.0 - f.gap / 0.05, 0.0, 1.0);
-        out.push_back(g);
+        return g;
+    };
+    for (const auto& [aff_ptr, tmpl] : combos) {
+        GoalBody g = settle(*aff_ptr, tmpl, 0.0, 0.0);
+        // Lying on a sofa the body is often longer than the cushions between the armrests: its
+        // shins go into the one at its feet. Move it toward the head, and draw the knees up.
+        if (action == geometry::Action::lie && (g.penetration > o.contact || g.gap > 2 * o.contact)) {
+            for (const double bend : {0.0, 0.9, 1.6}) {
+                for (const double shift : {0.0, 0.1, 0.2}) {
+                    if (bend > 0.0 || shift > 0.0) {
+                        GoalBody other = settle(*aff_ptr, tmpl, bend, shift);
+                        if (other.score > g.score) {
+                            g = std::move(other);
+                        }
+                    }
+                }
+            }
+        }
+        out.push_back(std::move(g));
     }
     std::stable_sort(out.begin(), out.end(),
                      [](const GoalBody& x, const GoalBody& y) { return x.score > y.score; });

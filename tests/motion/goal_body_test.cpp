@@ -1,6 +1,8 @@
 // Goal bodies on the project's furniture: seated on chairs and sofas, lying on beds, settled on
 // the surface without going into the object or the floor, facing the way the affordance says.
+#include <inhabit/geometry/assets.hpp>
 #include <inhabit/geometry/furniture.hpp>
+#include <inhabit/geometry/scene_io.hpp>
 #include <inhabit/motion/error.hpp>
 #include <inhabit/motion/goal_body.hpp>
 
@@ -8,6 +10,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 
 namespace ig = inhabit::geometry;
 namespace im = inhabit::motion;
@@ -145,6 +148,56 @@ TEST(GoalPoses, FileRoundTripAndDamagedFiles)
         << R"({"format": "inhabit-goal-poses", "version": 1, "joints": 22, "sit": [[[2, 0, 0, 0]]], "lie": []})";
     EXPECT_THROW(im::read_goal_poses(dir / "bad.json"), im::MotionError);
     std::filesystem::remove_all(dir);
+}
+
+} // namespace
+
+namespace {
+
+// The real furniture in ../shared (unseen by the design): every model the affordance finder offers
+// a seat or a bed on gets a clean goal body with the shipped poses.
+TEST(SharedAssets, RealFurnitureGoalBodies)
+{
+    namespace fs = std::filesystem;
+    const fs::path root = fs::path(INHABIT_SHARED_DIR) / "data/scenes/assets";
+    if (!fs::exists(root / "INDEX.tsv")) {
+        GTEST_SKIP()
+            << "../shared/data/scenes/assets not present: skipping the real-furniture goal-body test";
+    }
+    const im::BodyModel body;
+    const ig::AssetIndex index = ig::load_asset_index(root);
+    int offered = 0, clean = 0;
+    for (const auto c : {ig::Category::chair, ig::Category::armchair, ig::Category::sofa, ig::Category::stool,
+                         ig::Category::bench, ig::Category::bed}) {
+        for (const ig::Asset* a : index.of(c)) {
+            ig::MeshLoadOptions lo;
+            lo.up = a->up;
+            lo.scale = a->scale;
+            lo.recentre = true;
+            const ig::TriangleMesh mesh = ig::load_mesh_file(a->file, lo).mesh;
+            const ig::Affordances f = ig::find_affordances(mesh);
+            for (const auto action : {ig::Action::sit, ig::Action::lie}) {
+                if (!f.can(action)) {
+                    continue;
+                }
+                ++offered;
+                im::GoalBodyOptions o;
+                o.poses = &shipped();
+                const auto goals = im::goal_bodies(body, f, sdf_of(mesh), action, o);
+                const bool ok =
+                    !goals.empty() && goals.front().penetration < 0.02 && goals.front().gap < 0.03;
+                clean += ok ? 1 : 0;
+                std::cout << (ok ? "  ok   " : "  MISS ") << ig::to_string(c) << " "
+                          << a->file.filename().string() << " " << ig::to_string(action) << ": "
+                          << (goals.empty() ? std::string("no goal body")
+                                            : "deepest " + std::to_string(goals.front().penetration) +
+                                                  " m, gap " + std::to_string(goals.front().gap) + " m")
+                          << "\n";
+            }
+        }
+    }
+    ASSERT_GT(offered, 0);
+    EXPECT_GE(clean, offered * 8 / 10) << clean << " of " << offered << " clean";
 }
 
 } // namespace
