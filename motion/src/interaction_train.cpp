@@ -18,7 +18,6 @@
 namespace inhabit::motion {
 
 namespace {
-using Clock = std::chrono::steady_clock;
 constexpr double kSuccessDistance = 0.15; // [m] mean marker–goal-marker distance that counts as done
 
 } // namespace
@@ -121,9 +120,9 @@ InteractionTrainReport train_interaction(GaussianPolicy& policy, const Primitive
     detail::StepBatch batch;
     PolicyOutput act;
     RowMatrixf noise;
-    const auto start = Clock::now();
+    detail::TrainingClock clock;
     for (int it = report.first_iteration; it <= o.iterations; ++it) {
-        const auto it_start = Clock::now();
+        clock.iteration_started();
         std::mt19937_64 rng(o.seed * 1000003u + static_cast<std::uint64_t>(it));
         std::uniform_real_distribution<double> u(0.0, 1.0);
         std::normal_distribution<float> normal(0.0f, 1.0f);
@@ -232,22 +231,16 @@ InteractionTrainReport train_interaction(GaussianPolicy& policy, const Primitive
             *v /= static_cast<double>(std::max<std::size_t>(primitives_done, 1));
         }
         rep.terms = terms;
-        rep.mean_reward = s.size() > 0 ? std::accumulate(s.rewards.begin(), s.rewards.end(), 0.0) /
-                                             static_cast<double>(s.size())
-                                       : 0.0;
-        const double secs = std::chrono::duration<double>(Clock::now() - it_start).count();
-        rep.steps_per_second = static_cast<double>(primitives_done) / std::max(secs, 1e-9);
-        const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-        rep.eta_seconds = elapsed / (it - report.first_iteration + 1) * (o.iterations - it);
+        rep.mean_reward = s.mean_reward();
+        rep.steps_per_second = clock.steps_per_second(primitives_done);
+        rep.eta_seconds = clock.eta(it, report.first_iteration, o.iterations);
         report.iterations.push_back(rep);
         if (progress) {
             progress(rep);
         }
-        if (o.save_every > 0 && (it % o.save_every == 0 || it == o.iterations)) {
-            checkpoint.save(policy, trainer, it);
-        }
+        checkpoint.save_if_due(policy, trainer, it, o.save_every, o.iterations);
     }
-    report.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    report.seconds = clock.seconds();
     return report;
 }
 

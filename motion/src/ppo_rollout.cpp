@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <fstream>
 
 namespace inhabit::motion::detail {
@@ -18,6 +19,26 @@ std::size_t RolloutSamples::add(const RowMatrixf& states_in, const PolicyOutput&
     values.push_back(act.value[b]);
     rewards.push_back(reward);
     return rewards.size() - 1;
+}
+
+double RolloutSamples::mean_reward() const
+{
+    double sum = 0.0;
+    for (const float r : rewards) {
+        sum += r;
+    }
+    return rewards.empty() ? 0.0 : sum / static_cast<double>(rewards.size());
+}
+
+double TrainingClock::steps_per_second(std::size_t primitives) const
+{
+    const double secs = std::chrono::duration<double>(Clock::now() - iteration_).count();
+    return static_cast<double>(primitives) / std::max(secs, 1e-9);
+}
+
+double TrainingClock::eta(int iteration, int first_iteration, int iterations) const
+{
+    return seconds() / (iteration - first_iteration + 1) * (iterations - iteration);
 }
 
 PpoBatch ppo_batch(const RolloutSamples& s, int input_dim, int action_dim,

@@ -4,6 +4,7 @@
 // shared by the locomotion and interaction training.
 #include <inhabit/motion/policy.hpp>
 
+#include <chrono>
 #include <filesystem>
 #include <string_view>
 #include <vector>
@@ -15,6 +16,23 @@ struct RolloutSamples {
     /// Appends row `b` of a policy step; returns the sample's index.
     std::size_t add(const RowMatrixf& states_in, const PolicyOutput& act, Eigen::Index b, float reward);
     std::size_t size() const { return rewards.size(); }
+    double mean_reward() const;
+};
+
+/// Wall-clock rates of a training run, for the progress lines.
+class TrainingClock {
+public:
+    TrainingClock() : start_(Clock::now()), iteration_(start_) {}
+    void iteration_started() { iteration_ = Clock::now(); }
+    /// Primitives per second in the current iteration.
+    double steps_per_second(std::size_t primitives) const;
+    /// Seconds left, from the mean time of the iterations done in this run.
+    double eta(int iteration, int first_iteration, int iterations) const;
+    double seconds() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+
+private:
+    using Clock = std::chrono::steady_clock;
+    Clock::time_point start_, iteration_;
 };
 
 /// The PPO batch: GAE(γ, λ) along each episode (its sample indices in order), rewards multiplied by
@@ -33,6 +51,14 @@ public:
     /// Loads the optimiser state when continuing (`first_iteration` > 1) and there is one.
     void resume(PpoTrainer& trainer, int first_iteration) const;
     void save(const GaussianPolicy& policy, const PpoTrainer& trainer, int iteration) const;
+    /// Saves every `every` iterations and after the last one.
+    void save_if_due(const GaussianPolicy& policy, const PpoTrainer& trainer, int iteration, int every,
+                     int last) const
+    {
+        if (every > 0 && (iteration % every == 0 || iteration == last)) {
+            save(policy, trainer, iteration);
+        }
+    }
 
 private:
     std::filesystem::path file_, optim_, state_;

@@ -166,7 +166,7 @@ int main(int argc, char** argv)
         ->capture_default_str();
     inter->add_option("--keep", io.settle.keep, "search: nodes kept per level")->capture_default_str();
     std::string goal_poses_file = "models/goal_poses.json";
-    inter->add_option("--goal-poses", goal_poses_file, "mocap goal poses; a missing file: built poses")
+    inter->add_option("--goal-poses", goal_poses_file, "mocap goal poses; \"none\" or a missing file: built poses")
         ->capture_default_str();
     inter->add_option("--threads", threads, "CPU threads")->capture_default_str();
     inter->add_option("--json", json_file, "write the rows as JSON");
@@ -196,7 +196,7 @@ int main(int argc, char** argv)
                 inter_primitives,
                 inter_policy.empty() ? "models/policy_" + action_name + ".pt" : inter_policy);
             im::GoalPoses goal_poses;
-            if (fs::exists(goal_poses_file)) {
+            if (goal_poses_file != "none" && fs::exists(goal_poses_file)) {
                 goal_poses = im::read_goal_poses(goal_poses_file);
             }
             const std::vector<im::InteractionObject> objects = im::evaluation_objects(

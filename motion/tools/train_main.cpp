@@ -175,7 +175,7 @@ int main(int argc, char** argv)
     std::string goal_poses_file = "models/goal_poses.json";
     inter
         ->add_option("--goal-poses", goal_poses_file,
-                     "mocap goal poses (inhabit-train goal-poses); a missing file: built poses")
+                     "mocap goal poses (inhabit-train goal-poses); \"none\" or a missing file: built poses")
         ->capture_default_str();
 
     auto* poses = app.add_subcommand("goal-poses", "extract the seated and lying end poses of the dataset's "
@@ -216,7 +216,7 @@ int main(int argc, char** argv)
                 fmt::print("{} start poses from {}\n", io.start_poses.size(), data_file);
             }
             im::GoalPoses goal_poses;
-            if (fs::exists(goal_poses_file)) {
+            if (goal_poses_file != "none" && fs::exists(goal_poses_file)) {
                 goal_poses = im::read_goal_poses(goal_poses_file);
                 objects.poses = &goal_poses;
                 fmt::print("goal poses from {}: {} seated, {} lying\n", goal_poses_file,
