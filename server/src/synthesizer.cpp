@@ -205,8 +205,9 @@ std::optional<std::string> Synthesizer::unavailable(msg::TaskKind kind) const
     } catch (const std::invalid_argument& e) {
         return std::string(e.what());
     }
-    if (k == im::ActivityKind::wait && !models_.locomotion) {
-        return std::string("this server has no motion models; start inhabitd with --models pointing at them");
+    if (!models_.locomotion) { // every request starts standing and walks between its tasks
+        return std::string("this server has no locomotion model (models/primitives_locomotion.pt and "
+                           "models/policy_locomotion.pt); start inhabitd with --models pointing at them");
     }
     if (const auto why = models_.unavailable(k)) {
         return fmt::format("this server has {}; start inhabitd with --models pointing at them", *why);
