@@ -163,6 +163,8 @@ InteractionEvalRow evaluate_interaction(const InteractionPolicy& policy,
             row.penetration.mean_smplx += p.mean_smplx;
             row.penetration.max_smplx += p.max_smplx;
             row.success += down.reached ? 1.0 : 0.0;
+            const Eigen::Vector3d off = down.motion.frames.back().root - goal.pose.root;
+            row.seated += off.head<2>().norm() < 0.15 && std::abs(off.z()) < 0.1 ? 1.0 : 0.0;
             row.stand_success += down.reached && up.reached ? 1.0 : 0.0;
             row.final_distance += down.final_distance;
             compute += down.seconds + up.seconds;
@@ -176,7 +178,7 @@ InteractionEvalRow evaluate_interaction(const InteractionPolicy& policy,
     const double n = row.episodes;
     for (double* v :
          {&row.time, &row.contact, &row.penetration.mean, &row.penetration.max, &row.penetration.mean_smplx,
-          &row.penetration.max_smplx, &row.success, &row.stand_success, &row.final_distance}) {
+          &row.penetration.max_smplx, &row.success, &row.seated, &row.stand_success, &row.final_distance}) {
         *v /= n;
     }
     row.compute_per_motion_second = compute / std::max(motion_seconds, 1e-9);

@@ -52,15 +52,17 @@ std::string markdown(const std::vector<im::InteractionEvalRow>& rows)
 {
     std::string s =
         "| method | objects | episodes | time [s] | contact | pene. mean | pene. max | pene. mean (SMPL-X "
-        "scale) | pene. max (SMPL-X scale) | success | stood up | final goal dist [m] | compute / "
-        "motion s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "scale) | pene. max (SMPL-X scale) | success (< 0.2 m) | pelvis on the goal's | stood up | final "
+        "goal "
+        "dist [m] | compute / motion s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& r : rows) {
-        s += fmt::format(
-            "| {} | {} | {} | {:.2f} | {:.3f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.1f} % | {:.1f} % | "
-            "{:.3f} | {:.3f} |\n",
-            r.name, r.objects, r.episodes, r.time, r.contact, r.penetration.mean, r.penetration.max,
-            r.penetration.mean_smplx, r.penetration.max_smplx, 100.0 * r.success, 100.0 * r.stand_success,
-            r.final_distance, r.compute_per_motion_second);
+        s += fmt::format("| {} | {} | {} | {:.2f} | {:.3f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.1f} % | "
+                         "{:.1f} % | {:.1f} % | "
+                         "{:.3f} | {:.3f} |\n",
+                         r.name, r.objects, r.episodes, r.time, r.contact, r.penetration.mean,
+                         r.penetration.max, r.penetration.mean_smplx, r.penetration.max_smplx,
+                         100.0 * r.success, 100.0 * r.seated, 100.0 * r.stand_success, r.final_distance,
+                         r.compute_per_motion_second);
     }
     return s;
 }
@@ -166,7 +168,9 @@ int main(int argc, char** argv)
         ->capture_default_str();
     inter->add_option("--keep", io.settle.keep, "search: nodes kept per level")->capture_default_str();
     std::string goal_poses_file = "models/goal_poses.json";
-    inter->add_option("--goal-poses", goal_poses_file, "mocap goal poses; \"none\" or a missing file: built poses")
+    inter
+        ->add_option("--goal-poses", goal_poses_file,
+                     "mocap goal poses; \"none\" or a missing file: built poses")
         ->capture_default_str();
     inter->add_option("--threads", threads, "CPU threads")->capture_default_str();
     inter->add_option("--json", json_file, "write the rows as JSON");
@@ -222,6 +226,7 @@ int main(int argc, char** argv)
                              {"contact", r.contact},
                              {"penetration", to_json(r.penetration)},
                              {"success", r.success},
+                             {"seated", r.seated},
                              {"stand_success", r.stand_success},
                              {"final_distance_m", r.final_distance},
                              {"compute_per_motion_second", r.compute_per_motion_second}});

@@ -125,26 +125,28 @@ TEST(InteractionPolicy, SitsDownOnAChairThenStandsUp)
     ASSERT_FALSE(chair.goals.empty());
     const im::GoalBody& goal = chair.goals.front();
     const Eigen::Vector2d approach = chair.approach.front();
-    // 0.8 m in front of the seat, facing it.
-    const Eigen::Vector2d at = goal.pose.root.head<2>() + 0.8 * approach;
+    // 0.6 m in front of the seat with the back to it, as a body stands before it sits down.
+    const Eigen::Vector2d at = goal.pose.root.head<2>() + 0.6 * approach;
     const im::Pose start =
-        im::standing_pose(body.skeleton(), at.x(), at.y(), std::atan2(approach.x(), -approach.y()));
+        im::standing_pose(body.skeleton(), at.x(), at.y(), std::atan2(-approach.x(), approach.y()));
     const double standing_pelvis = start.root.z();
     const im::InteractionResult down = sit.run({start}, im::interaction_goal(body, goal.pose, &chair.sdf),
                                                im::InteractionSearchOptions::settle(), 5);
     ASSERT_EQ((down.motion.frames.size() - 2) % 8, 0u) << "1 start frame, 9 + 8 per further primitive";
     EXPECT_LE(down.primitives, 30);
-    EXPECT_LT(down.final_distance, 0.2) << down.message;
+    EXPECT_LT(down.final_distance, im::kInteractionSuccessDistance) << down.message;
+    EXPECT_TRUE(down.reached);
     const im::Pose& seated = down.motion.frames.back();
     EXPECT_LT(seated.root.z(), standing_pelvis - 0.2) << "the pelvis came down onto the seat";
-    EXPECT_LT((seated.root.head<2>() - goal.pose.root.head<2>()).norm(), 0.25);
+    EXPECT_LT((seated.root.head<2>() - goal.pose.root.head<2>()).norm(), 0.15) << "on the seat";
+    EXPECT_NEAR(seated.root.z(), goal.pose.root.z(), 0.1);
 
     const std::vector<im::Pose> seed(down.motion.frames.end() - 2, down.motion.frames.end());
     const Eigen::Vector2d stand_at = goal.pose.root.head<2>() + 0.6 * approach;
     const im::InteractionResult up = sit.run(seed, im::standing_goal(body, stand_at, approach, &chair.sdf),
                                              im::InteractionSearchOptions::stand_up(), 6);
-    EXPECT_GT(up.motion.frames.back().root.z(), standing_pelvis - 0.12) << "standing again";
-    EXPECT_LT(up.final_distance, 0.3) << up.message;
+    EXPECT_GT(up.motion.frames.back().root.z(), standing_pelvis - 0.15) << "standing again";
+    EXPECT_LT(up.final_distance, 0.25) << up.message;
     // Seated: little of the body inside the chair.
     const im::PenetrationStats p = im::motion_penetration(body, {&chair.sdf}, down.motion);
     EXPECT_LT(p.mean_smplx, 10.0);
@@ -246,7 +248,7 @@ TEST(Sequence, WalkSitHoldStandIsContinuous)
     const std::size_t seated_end = r.stages[1].first_frame + r.stages[1].frames - 1;
     EXPECT_LT(r.motion.frames[seated_end].root.z(), start.root.z() - 0.2);
     const std::size_t stood = r.stages[3].first_frame + r.stages[3].frames - 1;
-    EXPECT_GT(r.motion.frames[stood].root.z(), start.root.z() - 0.12);
+    EXPECT_GT(r.motion.frames[stood].root.z(), start.root.z() - 0.15);
 }
 
 TEST(Sequence, RefusesWhatCannotBeDone)

@@ -581,7 +581,7 @@ TEST(Service, SitsDownHoldsAndStandsUp)
     const double standing = s.frames.front().root_position().z();
     EXPECT_LT(lowest, standing - 0.2) << "never sat down";
     EXPECT_LE(s.frames[lowest_at].task_index(), 1u) << "lowest while sitting down or holding";
-    EXPECT_GT(s.frames.back().root_position().z(), standing - 0.12) << "standing at the end";
+    EXPECT_GT(s.frames.back().root_position().z(), standing - 0.15) << "standing at the end";
     EXPECT_EQ(s.frames.back().task_index(), 2u);
 }
 

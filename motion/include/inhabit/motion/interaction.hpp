@@ -73,6 +73,11 @@ InteractionRewards interaction_rewards(const PrimitiveGeometry& p, std::span<con
                                        double negative_sdf_sum, std::size_t vertices,
                                        const InteractionRewardWeights& w);
 
+/// [m] the mean marker–goal-marker distance under which a sit or lie counts as reached. A body
+/// seated well (pelvis within 5 cm of the goal pelvis) measured 0.11-0.17 m: the goal body takes
+/// one mocap seated pose, the primitives sit in poses of their own.
+inline constexpr double kInteractionSuccessDistance = 0.2;
+
 /// Policy state: two seed frames of kInteractionFeatures (a 1-frame seed is repeated).
 inline constexpr int kInteractionBodyFeatures = 2 * kInteractionFeatures;
 
@@ -148,7 +153,7 @@ public:
     /// marker distance that counts as reached.
     InteractionResult run(const std::vector<Pose>& seed, const InteractionGoal& goal,
                           const InteractionSearchOptions& options, std::uint64_t rng_seed,
-                          double success_distance = 0.15) const;
+                          double success_distance = kInteractionSuccessDistance) const;
 
 private:
     PrimitiveModel primitives_;
@@ -233,7 +238,8 @@ struct InteractionTrainOptions {
 struct InteractionIteration {
     int iteration = 0, iterations = 0;
     double mean_reward = 0, mean_return = 0;
-    double success_rate = 0;        ///< episodes ending within 0.15 m (mean marker distance) of the goal
+    double success_rate = 0; ///< episodes ending within 0.15 m (mean marker distance) of the goal (a stricter
+                             ///< threshold than kInteractionSuccessDistance: the training logs kept it)
     double mean_final_distance = 0; ///< [m] mean marker–goal-marker distance at the episode's end
     double reverse_success = 0;     ///< the same success, stand-up episodes only
     InteractionRewards terms;       ///< per primitive

@@ -28,9 +28,9 @@ struct InteractionEvalOptions {
     StartSampling start;
     InteractionSearchOptions settle = InteractionSearchOptions::settle();
     InteractionSearchOptions stand = InteractionSearchOptions::stand_up();
-    double success_distance = 0.15; ///< [m] mean marker–goal-marker distance at the end of sitting down
-    double stand_success_distance = 0.25; ///< [m] the same at the end of standing up
-    double stand_distance = 0.6;          ///< [m] the stand-up point in front of the seat
+    double success_distance = kInteractionSuccessDistance; ///< [m] at the end of sitting down
+    double stand_success_distance = 0.25;                  ///< [m] the same at the end of standing up
+    double stand_distance = 0.6;                           ///< [m] the stand-up point in front of the seat
     std::uint64_t seed = 11;
 };
 
@@ -41,6 +41,7 @@ struct InteractionEvalRow {
     double contact = 0; ///< reference §8 foot contact over the whole motion
     PenetrationStats penetration;
     double success = 0;        ///< sat (lay) down: final mean goal-marker distance < success_distance
+    double seated = 0;         ///< the pelvis ended within 0.15 m (xy) and 0.1 m (height) of the goal pelvis
     double stand_success = 0;  ///< then stood up within the stand-up search's stop distance
     double final_distance = 0; ///< [m] mean goal-marker distance at the end of sitting down
     double compute_per_motion_second = 0;

@@ -71,10 +71,10 @@ struct SequenceOptions {
     SearchOptions walk;
     InteractionSearchOptions settle = InteractionSearchOptions::settle();
     InteractionSearchOptions stand = InteractionSearchOptions::stand_up();
-    double approach_distance = 0.7;       ///< [m] walk targets this far in front of the goal body's pelvis
-    double reach = 1.2;                   ///< [m] farther than this from the goal pelvis: walk there first
-    double stand_distance = 0.6;          ///< [m] stand up to a point this far in front of the seat
-    double success_distance = 0.15;       ///< [m] mean marker–goal-marker distance of a reached sit / lie
+    double approach_distance = 0.7; ///< [m] walk targets this far in front of the goal body's pelvis
+    double reach = 1.2;             ///< [m] farther than this from the goal pelvis: walk there first
+    double stand_distance = 0.6;    ///< [m] stand up to a point this far in front of the seat
+    double success_distance = kInteractionSuccessDistance; ///< [m] of a reached sit / lie
     double stand_success_distance = 0.25; ///< [m] the same for a stand-up (a standing goal body)
 };
 
