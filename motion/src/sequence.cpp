@@ -195,8 +195,8 @@ public:
     // Returns false when the walk did not get there (the sequence stops).
     bool walk(const Eigen::Vector2d& goal, std::size_t activity, bool implied)
     {
-        if (posture_.seated && !stand_up(activity, true)) {
-            return false;
+        if (posture_.seated) {
+            stand_up(activity, true);
         }
         const std::size_t stage = begin(ActivityKind::walk_to, activity, implied);
         const std::vector<Pose> seed_poses = seed();
@@ -244,7 +244,9 @@ public:
         s.goal_distance = r.final_distance;
     }
 
-    bool stand_up(std::size_t activity, bool implied)
+    // A stand-up that ends short of its point is still upright enough to go on: it never stops
+    // the sequence.
+    void stand_up(std::size_t activity, bool implied)
     {
         const std::size_t stage = begin(ActivityKind::stand_up, activity, implied);
         if (posture_.seated) {
@@ -256,7 +258,6 @@ public:
             posture_.seated = false;
         }
         end(stage);
-        return true; // a stand-up that ends short of the point is still upright enough to go on
     }
 
     bool settle(const Activity& a, std::size_t activity)
@@ -269,8 +270,8 @@ public:
             throw MotionError(fmt::format("{}: '{}' cannot be {}", to_string(a.kind), a.object,
                                           action == geometry::Action::sit ? "sat on" : "lain on"));
         }
-        if (posture_.seated && !stand_up(activity, true)) {
-            return false;
+        if (posture_.seated) {
+            stand_up(activity, true);
         }
         const Eigen::Vector2d front = g->body.pose.root.head<2>() + o_.approach_distance * g->approach;
         if ((result_.motion.frames.back().root.head<2>() - g->body.pose.root.head<2>()).norm() > o_.reach &&
@@ -361,7 +362,7 @@ SequenceResult run_sequence(const ActivityModels& models, const ActivityScene& s
             going = run.settle(a, i);
             break;
         case ActivityKind::stand_up:
-            going = run.stand_up(i, false);
+            run.stand_up(i, false);
             break;
         case ActivityKind::wait:
             run.wait(a.seconds, i);

@@ -131,7 +131,6 @@ public:
         }
     }
 
-    const std::vector<im::Pose>& tail() const { return tail_; }
     std::uint32_t count() const { return count_; }
     static constexpr double kFps = 40.0;
 

@@ -65,7 +65,7 @@ TEST(InteractionObjects, ParametricSeatsAndBedsHaveGoalBodies)
             (obj.goals.front().pose.local[0] * Eigen::Vector3d::UnitZ()).head<2>().normalized();
         EXPECT_LT(std::abs(head.dot(obj.approach.front())), 0.2) << obj.name;
     }
-    // A table is nothing to sit on in this sense (no seat height), a chair nothing to lie on.
+    // A chair is nothing to lie on.
     EXPECT_TRUE(im::interaction_object(body, ig::make_furniture(ig::FurnitureType::chair, 3).mesh,
                                        ig::Action::lie, "chair")
                     .goals.empty());
