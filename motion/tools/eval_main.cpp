@@ -90,16 +90,66 @@ nlohmann::json to_json(const im::PenetrationStats& p)
     return {{"mean", p.mean}, {"max", p.max}, {"mean_smplx", p.mean_smplx}, {"max_smplx", p.max_smplx}};
 }
 
-void write_outputs(const std::string& table, const nlohmann::json& j, const std::string& md_file,
-                   const std::string& json_file)
+nlohmann::json to_json(const im::InteractionEvalRow& r)
 {
+    return {{"method", r.name},
+            {"objects", r.objects},
+            {"episodes", r.episodes},
+            {"time_s", r.time},
+            {"contact", r.contact},
+            {"penetration", to_json(r.penetration)},
+            {"success", r.success},
+            {"seated", r.seated},
+            {"stand_success", r.stand_success},
+            {"final_distance_m", r.final_distance},
+            {"compute_per_motion_second", r.compute_per_motion_second}};
+}
+
+nlohmann::json to_json(const im::SequenceEvalRow& r)
+{
+    return {{"method", r.name},
+            {"sequences", r.sequences},
+            {"activities", r.activities},
+            {"time_s", r.time},
+            {"contact", r.contact},
+            {"in_navmesh_walking", r.in_navmesh},
+            {"penetration", to_json(r.penetration)},
+            {"finished", r.finished},
+            {"sat", r.sat},
+            {"lay", r.lay},
+            {"stood", r.stood},
+            {"complete", r.complete},
+            {"compute_per_motion_second", r.compute_per_motion_second}};
+}
+
+// Prints the table and writes it as markdown and the rows as JSON where asked.
+template <class Row>
+void write_rows(const std::vector<Row>& rows, const std::string& md_file, const std::string& json_file)
+{
+    const std::string table = markdown(rows);
     fmt::print("\n{}", table);
     if (!md_file.empty()) {
         std::ofstream(md_file) << table;
     }
     if (!json_file.empty()) {
+        nlohmann::json j = nlohmann::json::array();
+        for (const auto& r : rows) {
+            j.push_back(to_json(r));
+        }
         std::ofstream(json_file) << j.dump(2) << '\n';
     }
+}
+
+// Runs a subcommand: its errors are printed for the user and become exit code 1.
+template <class F> int guarded(F&& run)
+{
+    try {
+        run();
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "inhabit-eval: {}\n", e.what());
+        return 1;
+    }
+    return 0;
 }
 
 } // namespace
@@ -192,7 +242,7 @@ int main(int argc, char** argv)
     CLI11_PARSE(app, argc, argv);
 
     if (inter->parsed()) {
-        try {
+        return guarded([&] {
             im::PrimitiveModel::set_threads(threads);
             io.action =
                 action_name == "sit" ? inhabit::geometry::Action::sit : inhabit::geometry::Action::lie;
@@ -217,60 +267,22 @@ int main(int argc, char** argv)
             single.settle.root_samples = single.settle.children = single.settle.keep = 1;
             single.stand.root_samples = single.stand.children = single.stand.keep = 1;
             rows.push_back(im::evaluate_interaction(policy, objects, single, action_name + ", policy only"));
-            nlohmann::json j = nlohmann::json::array();
-            for (const auto& r : rows) {
-                j.push_back({{"method", r.name},
-                             {"objects", r.objects},
-                             {"episodes", r.episodes},
-                             {"time_s", r.time},
-                             {"contact", r.contact},
-                             {"penetration", to_json(r.penetration)},
-                             {"success", r.success},
-                             {"seated", r.seated},
-                             {"stand_success", r.stand_success},
-                             {"final_distance_m", r.final_distance},
-                             {"compute_per_motion_second", r.compute_per_motion_second}});
-            }
-            write_outputs(markdown(rows), j, md_file, json_file);
-        } catch (const std::exception& e) {
-            fmt::print(stderr, "inhabit-eval: {}\n", e.what());
-            return 1;
-        }
-        return 0;
+            write_rows(rows, md_file, json_file);
+        });
     }
     if (seq->parsed()) {
-        try {
+        return guarded([&] {
             im::PrimitiveModel::set_threads(threads);
             if (!asset_folder.empty()) {
                 so.room.asset_folder = asset_folder;
             }
             const im::ActivityModels models = im::ActivityModels::load(models_dir);
             const std::vector<im::SequenceEvalRow> rows{im::evaluate_sequences(models, so, "ours + search")};
-            nlohmann::json j = nlohmann::json::array();
-            for (const auto& r : rows) {
-                j.push_back({{"method", r.name},
-                             {"sequences", r.sequences},
-                             {"activities", r.activities},
-                             {"time_s", r.time},
-                             {"contact", r.contact},
-                             {"in_navmesh_walking", r.in_navmesh},
-                             {"penetration", to_json(r.penetration)},
-                             {"finished", r.finished},
-                             {"sat", r.sat},
-                             {"lay", r.lay},
-                             {"stood", r.stood},
-                             {"complete", r.complete},
-                             {"compute_per_motion_second", r.compute_per_motion_second}});
-            }
-            write_outputs(markdown(rows), j, md_file, json_file);
-        } catch (const std::exception& e) {
-            fmt::print(stderr, "inhabit-eval: {}\n", e.what());
-            return 1;
-        }
-        return 0;
+            write_rows(rows, md_file, json_file);
+        });
     }
 
-    try {
+    return guarded([&] {
         im::PrimitiveModel::set_threads(threads);
         if (!asset_folder.empty()) {
             o.scenes.room.asset_folder = asset_folder;
@@ -291,21 +303,6 @@ int main(int argc, char** argv)
             fmt::print("{}", markdown(std::vector<im::LocomotionEvalRow>(
                                  rows.end() - (no_policy_only ? 1 : 2), rows.end())));
         }
-        const std::string table = markdown(rows);
-        fmt::print("\n{}", table);
-        if (!md_file.empty()) {
-            std::ofstream(md_file) << table;
-        }
-        if (!json_file.empty()) {
-            nlohmann::json j = nlohmann::json::array();
-            for (const auto& r : rows) {
-                j.push_back(to_json(r));
-            }
-            std::ofstream(json_file) << j.dump(2) << '\n';
-        }
-    } catch (const std::exception& e) {
-        fmt::print(stderr, "inhabit-eval: {}\n", e.what());
-        return 1;
-    }
-    return 0;
+        write_rows(rows, md_file, json_file);
+    });
 }
