@@ -8,7 +8,8 @@
 //  3. resident memory with 4 scenes loaded, against the server before any scene.
 // Prints markdown tables.
 //   build/release/bin/inhabit-bench-service [--seconds 3] [--domain 77]
-// FASTRTPS_DEFAULT_PROFILES_FILE=docker/fastdds-udp.xml measures UDP instead of shared memory.
+// Inhabit's participants use UDP only by default; FASTRTPS_DEFAULT_PROFILES_FILE=docker/fastdds-shm.xml
+// measures shared memory + UDP instead.
 #include <inhabit/client/client.hpp>
 #include <inhabit/geometry/procedural.hpp>
 #include <inhabit/geometry/scene_io.hpp>
@@ -173,7 +174,7 @@ int main(int argc, char** argv)
     lib.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
     eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(lib);
     const char* profile = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
-    fmt::print("Transport: {}\n\n", profile != nullptr ? profile : "Fast DDS defaults (shared memory + UDP)");
+    fmt::print("Transport: {}\n\n", profile != nullptr ? profile : "Inhabit's default (UDPv4 only)");
 
     fmt::print("| characters × 40 fps | subscribers | frames/s received | loss | p50 [ms] | p99 [ms] | max "
                "[ms] | p99 / baseline |\n");

@@ -30,13 +30,39 @@ else()
   add_test(NAME fuzz_replay.navmesh COMMAND inhabit-fuzz-navmesh 300)
   set_tests_properties(fuzz_replay.navmesh PROPERTIES LABELS geometry PASS_REGULAR_EXPRESSION "without a crash")
 endif()
+# One fuzz target per DDS topic type (its reader, SafeType): replayed on a deterministic corpus in
+# every test run; libFuzzer binaries with -DINHABIT_FUZZ=ON.
+set(INHABIT_FUZZ_TYPES SceneLoadRequest SceneInfo SynthesisRequest Status SkeletonDescription MotionFrame
+    CancelRequest ReplayRequest Heartbeat)
+foreach(type ${INHABIT_FUZZ_TYPES})
+  string(TOLOWER ${type} lower)
+  add_executable(inhabit-fuzz-${lower} fuzz/sample_fuzz.cpp)
+  target_link_libraries(inhabit-fuzz-${lower} PRIVATE inhabit_dds)
+  target_compile_definitions(inhabit-fuzz-${lower} PRIVATE INHABIT_FUZZ_TYPE=${type})
+  inhabit_target_defaults(inhabit-fuzz-${lower})
+  if(INHABIT_FUZZ)
+    target_compile_definitions(inhabit-fuzz-${lower} PRIVATE INHABIT_LIBFUZZER)
+    target_compile_options(inhabit-fuzz-${lower} PRIVATE -fsanitize=fuzzer)
+    target_link_options(inhabit-fuzz-${lower} PRIVATE -fsanitize=fuzzer)
+  else()
+    add_test(NAME fuzz_replay.${lower} COMMAND inhabit-fuzz-${lower} 2000)
+    set_tests_properties(fuzz_replay.${lower} PROPERTIES LABELS idl PASS_REGULAR_EXPRESSION "without a crash")
+  endif()
+endforeach()
+
 inhabit_test(server_test SOURCES server/registry_test.cpp DEPS inhabit_server LABELS server)
 
 # The service as separate processes (inhabitd, the inhabit CLI, this test as a client) over DDS.
-inhabit_test(service_test SOURCES service/service_process_test.cpp
+# inhabit-test-peer: a participant that sends what Inhabit never would (raw bytes, frames before
+# their skeleton), as a process of its own.
+add_executable(inhabit-test-peer service/test_peer.cpp)
+target_link_libraries(inhabit-test-peer PRIVATE inhabit_dds)
+inhabit_target_defaults(inhabit-test-peer)
+inhabit_test(service_test SOURCES service/service_process_test.cpp service/reliability_test.cpp
   DEPS inhabit_client inhabit_dds inhabit_motion nlohmann_json::nlohmann_json LABELS service)
-target_compile_definitions(service_test PRIVATE INHABIT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
-add_dependencies(service_test inhabitd inhabit)
+target_compile_definitions(service_test PRIVATE INHABIT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+  INHABIT_TEST_PEER="$<TARGET_FILE:inhabit-test-peer>")
+add_dependencies(service_test inhabitd inhabit inhabit-test-peer)
 
 # Interop: a Cyclone DDS subscriber (a peer we did not write) receives inhabitd's frames over UDP.
 find_package(CycloneDDS QUIET)

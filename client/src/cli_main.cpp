@@ -12,12 +12,15 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <charconv>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <mutex>
 #include <numbers>
+#include <optional>
+#include <random>
 #include <unistd.h>
 
 namespace ic = inhabit::client;
@@ -36,26 +39,52 @@ struct Failure : std::runtime_error {
     Failure(int c, const std::string& m) : std::runtime_error(m), code(c) {}
 };
 
+// A finite number and nothing else ("1abc", "nan", "inf" and "" are not numbers here).
+std::optional<double> parse_number(const std::string& s)
+{
+    double v = 0;
+    const char* end = s.data() + s.size();
+    const auto [ptr, ec] = std::from_chars(s.data(), end, v);
+    if (ec != std::errc() || ptr != end || !std::isfinite(v)) {
+        return std::nullopt;
+    }
+    return v;
+}
+
 msg::Vec2 parse_point(const std::string& s)
 {
     const auto comma = s.find(',');
-    try {
-        if (comma != std::string::npos) {
-            std::size_t used = 0;
+    if (comma != std::string::npos) {
+        const auto x = parse_number(s.substr(0, comma));
+        const auto y = parse_number(s.substr(comma + 1));
+        if (x && y) {
             msg::Vec2 v;
-            v.x(std::stod(s.substr(0, comma), &used));
-            v.y(std::stod(s.substr(comma + 1)));
+            v.x(*x);
+            v.y(*y);
             return v;
         }
-    } catch (const std::exception&) {
     }
-    throw Failure(kExitBadInput, fmt::format("'{}' is not a point: give x,y in metres", s));
+    throw Failure(kExitBadInput, fmt::format("'{}' is not a point: give x,y in metres (finite numbers)", s));
 }
 
+// Object ids have no commas; anything with one is meant as a point and must parse as one.
 bool looks_like_point(const std::string& s)
 {
-    return !s.empty() && (std::isdigit(static_cast<unsigned char>(s[0])) || s[0] == '-' || s[0] == '.') &&
-           s.find(',') != std::string::npos;
+    return s.find(',') != std::string::npos;
+}
+
+// A command-line number that must be finite and within [lo, hi] (CLI::Range lets NaN through).
+CLI::Validator finite_in(double lo, double hi)
+{
+    return CLI::Validator(
+        [lo, hi](std::string& in) -> std::string {
+            const auto v = parse_number(in);
+            if (!v || *v < lo || *v > hi) {
+                return fmt::format("'{}' is not a number in {} … {}", in, lo, hi);
+            }
+            return {};
+        },
+        fmt::format("NUMBER in {} … {}", lo, hi));
 }
 
 // walk_to:X,Y | walk_to:OBJECT | sit_on:OBJECT | lie_on:OBJECT | stand_up | wait:SECONDS
@@ -87,12 +116,12 @@ msg::Task parse_task(const std::string& spec)
     } else if (kind == "wait") {
         t.kind(msg::WAIT);
         need("seconds");
-        try {
-            t.seconds(std::stod(arg));
-        } catch (const std::exception&) {
+        const auto seconds = parse_number(arg);
+        if (!seconds || *seconds <= 0) {
             throw Failure(kExitBadInput,
-                          fmt::format("task '{}': '{}' is not a number of seconds", spec, arg));
+                          fmt::format("task '{}': '{}' is not a number of seconds above 0", spec, arg));
         }
+        t.seconds(*seconds);
     } else {
         throw Failure(kExitBadInput,
                       fmt::format("unknown task '{}': use walk_to:X,Y, walk_to:OBJECT, sit_on:OBJECT, "
@@ -295,7 +324,9 @@ int main(int argc, char** argv)
     app.add_option("--domain", co.domain, "DDS domain id")->capture_default_str();
     app.add_flag("--ros2", co.ros2, "the server uses ROS 2 naming (--ros2)");
     app.add_option("--client-id", co.client_id, "name sent with requests (default host:pid)");
-    app.add_option("--timeout", timeout_s, "seconds to wait for a server")->capture_default_str();
+    app.add_option("--timeout", timeout_s, "seconds to wait for a server (and for a lost one)")
+        ->capture_default_str()
+        ->check(finite_in(0.1, 86400));
 
     auto* scenes = app.add_subcommand("scenes", "list the server's scenes");
 
@@ -311,16 +342,20 @@ int main(int argc, char** argv)
     req.character().character_id("character");
     std::string scene_id, start = "", task_file, bvh, jsonl, request_id;
     std::vector<std::string> tasks;
-    double heading_deg = 0, height = 0, build = NAN;
+    double heading_deg = 0;
+    std::optional<double> height, build;
     std::uint64_t seed = 0;
     bool markers = false, detach = false, quiet = false;
     std::vector<std::uint32_t> budget;
     synth->add_option("--tasks", task_file, "JSON task file (scene, character, tasks; flags override it)");
     synth->add_option("--scene", scene_id, "scene id");
     synth->add_option("--start", start, "start x,y on the floor [m]");
-    synth->add_option("--heading", heading_deg, "start heading [degrees], 0 = facing +y, counter-clockwise");
-    synth->add_option("--height", height, "body height [m], 1.40 … 2.10 (default 1.75)");
-    synth->add_option("--build", build, "body build, −1 slim … +1 heavy (default 0)");
+    synth->add_option("--heading", heading_deg, "start heading [degrees], 0 = facing +y, counter-clockwise")
+        ->check(finite_in(-3600, 3600));
+    synth->add_option("--height", height, "body height [m], 1.40 … 2.10 (default 1.75)")
+        ->check(finite_in(1.4, 2.1));
+    synth->add_option("--build", build, "body build, −1 slim … +1 heavy (default 0)")
+        ->check(finite_in(-1, 1));
     synth->add_option("--character", req.character().character_id(), "character id")->capture_default_str();
     synth->add_option("--task", tasks,
                       "a task, in order: walk_to:X,Y  walk_to:OBJECT  sit_on:OBJECT  lie_on:OBJECT  stand_up "
@@ -335,7 +370,9 @@ int main(int argc, char** argv)
     synth->add_option("--id", request_id, "request id (default: made up)");
     synth->add_option("--bvh", bvh, "write the frames to this BVH file as they arrive");
     synth->add_option("--jsonl", jsonl, "write skeleton, frames and status to this JSON Lines file");
-    synth->add_flag("--detach", detach, "print the request id and exit without following it");
+    synth->add_flag("--detach", detach,
+                    "print the request id and a cancel key and exit; the request keeps running without this "
+                    "client");
     synth->add_flag("--quiet", quiet, "no progress bar");
 
     auto* watch = app.add_subcommand("watch", "follow a request's stream into files");
@@ -351,13 +388,52 @@ int main(int argc, char** argv)
     std::string status_id;
     status->add_option("request", status_id, "request id");
 
-    auto* cancel = app.add_subcommand("cancel", "cancel a queued or running request");
-    std::string cancel_id;
+    auto* cancel = app.add_subcommand("cancel", "cancel a queued or running request of yours");
+    std::string cancel_id, cancel_key;
     cancel->add_option("request", cancel_id, "request id")->required();
+    cancel->add_option("--key", cancel_key, "the cancel key `synth --detach` printed");
 
     CLI11_PARSE(app, argc, argv);
     try {
+        // The request is built, and bad input refused, before joining the domain.
+        if (*synth) {
+            if (!task_file.empty()) {
+                read_task_file(task_file, req, heading_deg);
+            }
+            if (!scene_id.empty()) {
+                req.scene_id(scene_id);
+            }
+            if (!start.empty()) {
+                req.character().start(parse_point(start));
+            }
+            if (height) {
+                req.character().height(*height);
+            }
+            if (build) {
+                req.character().build(*build);
+            }
+            for (const auto& t : tasks) {
+                req.tasks().push_back(parse_task(t));
+            }
+            if (seed != 0) {
+                req.seed(seed);
+            }
+            if (markers) {
+                req.include_markers(true);
+            }
+            if (budget.size() == 4) {
+                req.budget().root_samples(budget[0]);
+                req.budget().children(budget[1]);
+                req.budget().keep(budget[2]);
+                req.budget().max_primitives(budget[3]);
+            }
+            req.character().heading(heading_deg * std::numbers::pi / 180.0);
+            if (req.scene_id().empty() || req.tasks().empty()) {
+                throw Failure(kExitBadInput, "give a --scene and at least one --task (or a --tasks file)");
+            }
+        }
         const auto timeout = std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+        co.ack_timeout = std::max(co.ack_timeout, timeout);
         ic::Client client(co);
         if (!client.wait_for_server(timeout)) {
             throw Failure(
@@ -426,56 +502,32 @@ int main(int argc, char** argv)
                 }
             }
         } else if (*synth) {
-            if (!task_file.empty()) {
-                read_task_file(task_file, req, heading_deg);
-            }
-            if (!scene_id.empty()) {
-                req.scene_id(scene_id);
-            }
-            if (!start.empty()) {
-                req.character().start(parse_point(start));
-            }
-            if (height > 0) {
-                req.character().height(height);
-            }
-            if (!std::isnan(build)) {
-                req.character().build(build);
-            }
-            for (const auto& t : tasks) {
-                req.tasks().push_back(parse_task(t));
-            }
-            if (seed != 0) {
-                req.seed(seed);
-            }
-            if (markers) {
-                req.include_markers(true);
-            }
-            if (budget.size() == 4) {
-                req.budget().root_samples(budget[0]);
-                req.budget().children(budget[1]);
-                req.budget().keep(budget[2]);
-                req.budget().max_primitives(budget[3]);
-            }
-            req.character().heading(heading_deg * std::numbers::pi / 180.0);
-            if (req.scene_id().empty() || req.tasks().empty()) {
-                throw Failure(kExitBadInput, "give a --scene and at least one --task (or a --tasks file)");
-            }
             req.request_id(request_id.empty() ? ic::new_request_id(client.client_id()) : request_id);
             fmt::print("request {}: {} tasks in {}\n", req.request_id(), req.tasks().size(), req.scene_id());
             std::fflush(stdout);
             if (detach) {
-                auto f = client.synthesize(req);
-                // Wait for the first answer so a rejection is reported here.
-                msg::Status s;
-                const auto deadline = std::chrono::steady_clock::now() + timeout;
-                while (std::chrono::steady_clock::now() < deadline) {
-                    if (auto last = client.last_status(req.request_id())) {
-                        print_status(*last);
-                        return last->state() == msg::FAILED ? kExitFailed : 0;
-                    }
-                    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+                req.detach(true);
+                std::random_device rd;
+                req.cancel_key(fmt::format("{:08x}{:08x}{:08x}{:08x}", rd(), rd(), rd(), rd()));
+                // Wait for the first answer meant for this request so a rejection is reported here.
+                auto first = std::make_shared<std::promise<msg::Status>>();
+                auto once = std::make_shared<std::once_flag>();
+                ic::Handlers h;
+                h.on_status = [first, once](const msg::Status& st) {
+                    std::call_once(*once, [&] { first->set_value(st); });
+                };
+                auto done = client.synthesize(req, std::move(h));
+                auto answer = first->get_future();
+                if (answer.wait_for(timeout) != std::future_status::ready) {
+                    throw Failure(kExitFailed, "the server did not acknowledge the request");
                 }
-                throw Failure(kExitFailed, "the server did not acknowledge the request");
+                const msg::Status st = answer.get();
+                print_status(st);
+                if (st.state() != msg::FAILED) {
+                    fmt::print("cancel it with: inhabit cancel {} --key {}\n", req.request_id(),
+                               req.cancel_key());
+                }
+                return st.state() == msg::FAILED ? kExitFailed : 0;
             }
             const msg::Status s = follow(
                 client, req.request_id(), bvh, jsonl,
@@ -502,12 +554,33 @@ int main(int argc, char** argv)
                             std::call_once(*fired, [&] { done->set_value(st); });
                         }
                     };
+                    auto seen = std::make_shared<std::atomic<bool>>(false);
+                    auto inner = h.on_status;
+                    h.on_status = [seen, inner](const msg::Status& st) {
+                        seen->store(true);
+                        inner(st);
+                    };
                     *w = client.watch(watch_id, std::move(h));
                     fmt::print("watching {}\n", watch_id);
                     std::fflush(stdout);
                     auto fut = done->get_future();
-                    return std::async(std::launch::deferred,
-                                      [fut = std::move(fut), w]() mutable { return fut.get(); });
+                    // A request nobody knows (no status from any server) is an error, not a wait forever;
+                    // a known one's server going quiet ends it through the client's SERVER_LOST status.
+                    return std::async(std::launch::deferred, [fut = std::move(fut), w, seen, timeout,
+                                                              watch_id]() mutable {
+                        const auto since = std::chrono::steady_clock::now();
+                        while (fut.wait_for(std::chrono::milliseconds(100)) != std::future_status::ready) {
+                            if (!seen->load() && std::chrono::steady_clock::now() - since > timeout) {
+                                msg::Status st;
+                                st.request_id(watch_id);
+                                st.state(msg::FAILED);
+                                st.error(msg::BAD_REQUEST);
+                                st.message("no server has a status of this request (is the id right?)");
+                                return st;
+                            }
+                        }
+                        return fut.get();
+                    });
                 },
                 quiet);
             return s.state() == msg::DONE ? 0 : kExitFailed;
@@ -529,19 +602,10 @@ int main(int argc, char** argv)
                 print_status(*s);
             }
         } else if (*cancel) {
-            client.cancel(cancel_id);
-            const auto deadline = std::chrono::steady_clock::now() + timeout;
-            while (std::chrono::steady_clock::now() < deadline) {
-                if (auto s = client.last_status(cancel_id);
-                    s &&
-                    (s->state() == msg::CANCELLED || s->state() == msg::FAILED || s->state() == msg::DONE)) {
-                    print_status(*s);
-                    return s->state() == msg::CANCELLED ? 0 : kExitFailed;
-                }
-                std::this_thread::sleep_for(std::chrono::milliseconds(20));
-            }
-            throw Failure(kExitFailed,
-                          fmt::format("no final status of '{}' within {:.0f} s", cancel_id, timeout_s));
+            auto answer = client.cancel(cancel_id, cancel_key);
+            const msg::Status s = answer.get(); // bounded: the client fails it when no server answers
+            print_status(s);
+            return s.state() == msg::CANCELLED ? 0 : kExitFailed;
         }
         return 0;
     } catch (const Failure& e) {

@@ -4,9 +4,13 @@
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/rtps/common/CacheChange.h>
 #include <fastdds/rtps/common/InstanceHandle.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <set>
 
 namespace inhabit::dds {
 
@@ -67,12 +71,20 @@ bool transient_local(Channel c)
            c == Channel::heartbeat;
 }
 
+// What clients send the server: its readers take samples into fixed-size buffers of the type's cap,
+// so a larger sample is refused by the transport before anything is allocated for it.
+bool to_server(Channel c)
+{
+    return c == Channel::scene_load || c == Channel::synthesis || c == Channel::cancel ||
+           c == Channel::replay;
+}
+
 template <class Qos> void common(Qos& q, Channel c)
 {
     q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     q.durability().kind =
         transient_local(c) ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
-    q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    q.history().kind = c == Channel::frames ? fdds::KEEP_ALL_HISTORY_QOS : fdds::KEEP_LAST_HISTORY_QOS;
     q.history().depth = depth(c);
     q.resource_limits().max_instances = 1;
     q.resource_limits().max_samples_per_instance = depth(c);
@@ -111,7 +123,131 @@ fdds::DataReaderQos reader_qos(Channel c)
     fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
     common(q, c);
     q.reliable_reader_qos().times.heartbeatResponseDelay = eprosima::fastrtps::Duration_t(0, 0);
+    if (to_server(c)) {
+        q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::PREALLOCATED_MEMORY_MODE;
+    }
     return q;
+}
+
+namespace detail {
+
+bool& last_refused()
+{
+    thread_local bool refused = false;
+    return refused;
+}
+
+std::string check_encapsulation(const unsigned char* data, std::uint32_t length, std::uint32_t cap)
+{
+    if (data == nullptr || length < 4) {
+        return "shorter than the 4-byte encapsulation header";
+    }
+    if (length > cap) {
+        return "a sample of " + std::to_string(length) + " bytes; this type takes at most " +
+               std::to_string(cap);
+    }
+    if (data[0] != 0 || data[1] > 1) {
+        char kind[8];
+        std::snprintf(kind, sizeof kind, "%02x%02x", static_cast<unsigned>(data[0]),
+                      static_cast<unsigned>(data[1]));
+        const bool xcdr2 = data[0] == 0 && data[1] >= 6 && data[1] <= 11;
+        return std::string("encapsulation 0x") + kind +
+               (xcdr2
+                    ? " (XCDR2): Inhabit reads plain CDR (XCDR1); set the peer's data representation to XCDR1"
+                    : " is not plain CDR");
+    }
+    return {};
+}
+
+} // namespace detail
+
+namespace {
+
+struct DropLog {
+    std::mutex mutex;
+    DropCounts counts;
+    std::set<std::pair<std::string, std::string>> reported; // (topic, peer)
+    std::map<std::string, std::uint64_t> unreported;        // by topic, since the last summary
+    std::chrono::steady_clock::time_point last_summary{};
+    std::function<void(const std::string&)> report = [](const std::string& line) {
+        std::fprintf(stderr, "%s\n", line.c_str());
+    };
+};
+
+DropLog& drop_log()
+{
+    static DropLog log;
+    return log;
+}
+
+} // namespace
+
+DropCounts dropped_samples()
+{
+    DropLog& log = drop_log();
+    const std::lock_guard lock(log.mutex);
+    return log.counts;
+}
+
+void set_drop_reporter(std::function<void(const std::string& line)> report)
+{
+    DropLog& log = drop_log();
+    const std::lock_guard lock(log.mutex);
+    log.report = std::move(report);
+}
+
+void note_dropped(Channel c, const std::string& peer, const std::string& why)
+{
+    DropLog& log = drop_log();
+    const std::string topic = spec(c).topic;
+    std::vector<std::string> lines;
+    std::function<void(const std::string&)> report;
+    {
+        const std::lock_guard lock(log.mutex);
+        ++log.counts.total;
+        ++log.counts.by_topic[topic];
+        // One line per peer and topic; the set is bounded so that a flood of fake peers cannot grow it.
+        if (log.reported.size() < 4096 && log.reported.emplace(topic, peer).second) {
+            lines.push_back("dropped a sample on " + topic + " from peer " + peer + ": " +
+                            printable(why, 200) +
+                            " (further samples refused from this peer on this topic are only counted)");
+        } else {
+            ++log.unreported[topic];
+        }
+        const auto now = std::chrono::steady_clock::now();
+        if (!log.unreported.empty() && now - log.last_summary >= std::chrono::seconds(10)) {
+            for (const auto& [t, n] : log.unreported) {
+                lines.push_back("dropped " + std::to_string(n) + " more unreadable samples on " + t + " (" +
+                                std::to_string(log.counts.by_topic[t]) + " in all)");
+            }
+            log.unreported.clear();
+            log.last_summary = now;
+        }
+        report = log.report;
+    }
+    for (const auto& l : lines) {
+        report(l);
+    }
+}
+
+std::string printable(std::string_view s, std::size_t max)
+{
+    std::string out;
+    const std::size_t n = std::min(s.size(), max);
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto c = static_cast<unsigned char>(s[i]);
+        if (c < 0x20 || c >= 0x7f || c == '\\') {
+            char esc[8];
+            std::snprintf(esc, sizeof esc, "\\x%02x", static_cast<unsigned>(c));
+            out += esc;
+        } else {
+            out += static_cast<char>(c);
+        }
+    }
+    if (s.size() > max) {
+        out += "…(" + std::to_string(s.size()) + " bytes)";
+    }
+    return out;
 }
 
 namespace {
@@ -129,6 +265,23 @@ std::string prefix_hex(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix)
 
 } // namespace
 
+std::string detail::sender_of(const eprosima::fastrtps::rtps::SerializedPayload_t* payload)
+{
+    // Fast DDS 2.9 deserializes `&change->serializedPayload` of a CacheChange_t from the reader's
+    // pool, and the change knows its writer: step back from the member to the change. The offset
+    // comes from a probe object (offsetof is not defined for CacheChange_t, which is not
+    // standard-layout).
+    using eprosima::fastrtps::rtps::CacheChange_t;
+    static const std::ptrdiff_t offset = [] {
+        const CacheChange_t probe;
+        return reinterpret_cast<const char*>(&probe.serializedPayload) -
+               reinterpret_cast<const char*>(&probe);
+    }();
+    const auto* change =
+        reinterpret_cast<const CacheChange_t*>(reinterpret_cast<const char*>(payload) - offset);
+    return prefix_hex(change->writerGUID.guidPrefix);
+}
+
 std::string participant_key(const fdds::InstanceHandle_t& endpoint)
 {
     return prefix_hex(eprosima::fastrtps::rtps::iHandle2GUID(endpoint).guidPrefix);
@@ -139,18 +292,61 @@ std::string sender_key(const fdds::SampleInfo& info)
     return prefix_hex(info.sample_identity.writer_guid().guidPrefix);
 }
 
-Participant::Participant(int domain, const std::string& name, Naming naming) : naming_(naming)
+namespace {
+
+class PeerListener : public fdds::DomainParticipantListener {
+public:
+    explicit PeerListener(std::function<void(const std::string&)> f) : f_(std::move(f)) {}
+    void on_participant_discovery(fdds::DomainParticipant*,
+                                  eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override
+    {
+        using S = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+        if (info.status == S::REMOVED_PARTICIPANT || info.status == S::DROPPED_PARTICIPANT) {
+            try {
+                f_(prefix_hex(info.info.m_guid.guidPrefix));
+            } catch (const std::exception&) { // never out of a Fast DDS thread
+            }
+        }
+    }
+
+private:
+    std::function<void(const std::string&)> f_;
+};
+
+} // namespace
+
+Participant::Participant(int domain, const std::string& name, Naming naming,
+                         std::function<void(const std::string& peer)> on_peer_left)
+    : naming_(naming)
 {
+    if (on_peer_left) {
+        peer_listener_ = std::make_unique<PeerListener>(std::move(on_peer_left));
+    }
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     factory->load_profiles(); // FASTRTPS_DEFAULT_PROFILES_FILE, when set
     fdds::DomainParticipantQos q;
     factory->get_default_participant_qos(q);
     q.name(name);
+    // Without a profile file: UDP only. Fast DDS 2.9's shared-memory transport can be left broken by
+    // a peer killed mid-stream (its zombie port is later reused), so that new participants on the
+    // host cannot reach the server until it restarts (fixed upstream after 2.9). Loopback UDP is
+    // fast enough for the frame rates here; docker/fastdds-shm.xml still opts in to shared memory.
+    if (const char* profiles = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+        profiles == nullptr || *profiles == 0) {
+        auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+        udp->sendBufferSize = 1 << 20;
+        udp->receiveBufferSize = 4 << 20;
+        q.transport().use_builtin_transports = false;
+        q.transport().user_transports.push_back(udp);
+    }
     // Peers that die are dropped after 4 s, so their unacknowledged samples stop holding history.
     q.wire_protocol().builtin.discovery_config.leaseDuration = eprosima::fastrtps::Duration_t(4, 0);
     q.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
         eprosima::fastrtps::Duration_t(1, 0);
-    participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain), q);
+    // Only discovery goes to the participant's listener; data stays with each reader's own.
+    participant_ =
+        factory->create_participant(static_cast<fdds::DomainId_t>(domain), q, peer_listener_.get(),
+                                    peer_listener_ ? fdds::StatusMask::none() : fdds::StatusMask::all());
     if (participant_ == nullptr) {
         throw DdsError("Fast DDS could not create a participant on domain " + std::to_string(domain) +
                        " (check FASTRTPS_DEFAULT_PROFILES_FILE and the domain id, 0-232)");
@@ -265,6 +461,10 @@ std::string_view error_name(msg::ErrorCode e)
         return "internal";
     case msg::SHUTTING_DOWN:
         return "shutting_down";
+    case msg::SERVER_LOST:
+        return "server_lost";
+    case msg::NOT_OWNER:
+        return "not_owner";
     }
     return "unknown";
 }

@@ -11,6 +11,8 @@ namespace inhabit::server {
 
 namespace {
 
+constexpr std::size_t kMaxMessage = 4000; // characters of a status message (the type takes 16 KiB)
+
 std::string default_server_id()
 {
     char host[256] = {};
@@ -24,7 +26,13 @@ DdsServer::DdsServer(DdsServerOptions options)
     : options_(std::move(options)),
       server_id_(options_.server_id.empty() ? default_server_id() : options_.server_id),
       started_(std::chrono::steady_clock::now()),
-      participant_(options_.domain, "inhabitd " + server_id_, options_.naming),
+      participant_(options_.domain, "inhabitd " + server_id_, options_.naming,
+                   [this](const std::string& peer) {
+                       const std::shared_lock lock(service_mutex_);
+                       if (service_ != nullptr) {
+                           service_->requester_left(peer);
+                       }
+                   }),
       status_(participant_.writer<msg::Status>()), skeleton_(participant_.writer<msg::SkeletonDescription>()),
       frames_(participant_.writer<msg::MotionFrame>()), scene_info_(participant_.writer<msg::SceneInfo>()),
       heartbeat_(participant_.writer<msg::Heartbeat>())
@@ -54,9 +62,12 @@ void DdsServer::listen(Service& service)
             if (service_ != nullptr) {
                 service_->submit(r, peer);
             } else {
-                status(failed_status(r, {msg::SHUTTING_DOWN,
-                                         "the server is shutting down; send the request to another server",
-                                         std::nullopt}));
+                msg::Status s = failed_status(r, {msg::SHUTTING_DOWN,
+                                                  "the server is shutting down; send the request to another "
+                                                  "server",
+                                                  std::nullopt});
+                s.owner(peer);
+                status(s);
             }
         });
     participant_.reader<msg::SceneLoadRequest>(
@@ -67,10 +78,10 @@ void DdsServer::listen(Service& service)
             }
         });
     participant_.reader<msg::CancelRequest>(
-        [this](const msg::CancelRequest& r, const dds::fdds::SampleInfo&) {
+        [this](const msg::CancelRequest& r, const dds::fdds::SampleInfo& info) {
             const std::shared_lock lock(service_mutex_);
             if (service_ != nullptr) {
-                service_->cancel(r);
+                service_->cancel(r, dds::sender_key(info));
             }
         });
     participant_.reader<msg::ReplayRequest>(
@@ -111,8 +122,13 @@ void DdsServer::flush(std::chrono::milliseconds timeout)
 
 void DdsServer::status(const msg::Status& s)
 {
-    if (!status_.write(s)) {
-        spdlog::warn("status of '{}' could not be published", s.request_id());
+    msg::Status stamped = s;
+    stamped.server_id(server_id_);
+    if (stamped.message().size() > kMaxMessage) { // statuses must fit a reader's cap
+        stamped.message(stamped.message().substr(0, kMaxMessage) + "…");
+    }
+    if (!status_.write(stamped)) {
+        spdlog::warn("status of '{}' could not be published", dds::printable(s.request_id()));
     }
 }
 
@@ -123,12 +139,24 @@ void DdsServer::skeleton(const msg::SkeletonDescription& s)
 
 void DdsServer::frame(const msg::MotionFrame& f)
 {
-    if (frames_.write(f)) {
-        ++frames_published_;
-    } else if (frames_dropped_++ % 1000 == 0) {
-        spdlog::warn("frame {} of '{}' could not be published (writer history full)", f.frame_index(),
-                     f.request_id());
+    // The frames topic is KEEP_ALL: a write fails (after 200 ms) while some reader is 8,192 frames
+    // behind. Waiting here slows the synthesis to what subscribers take, instead of losing frames; a
+    // dead subscriber stops counting when its lease ends (4 s), so the wait is bounded.
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (!frames_.write(f)) {
+        // Back off: the writer's lock is also what discovery needs to drop the dead reader that
+        // holds us up, and to match new ones; retrying at once would starve it.
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        if (std::chrono::steady_clock::now() > give_up) {
+            if (frames_dropped_++ % 1000 == 0) {
+                spdlog::warn("frame {} of '{}' could not be published: a subscriber has not acknowledged "
+                             "frames for 20 s",
+                             f.frame_index(), dds::printable(f.request_id()));
+            }
+            return;
+        }
     }
+    ++frames_published_;
 }
 
 void DdsServer::scene_info(const msg::SceneInfo& s)

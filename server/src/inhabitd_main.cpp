@@ -50,8 +50,14 @@ int main(int argc, char** argv)
         ->check(CLI::Range(1, 100000));
     app.add_option("--keep-results", so.keep_results, "finished requests kept for replay")
         ->capture_default_str();
-    app.add_option("--keep-frames", so.keep_frames, "frames kept for replay across them")
-        ->capture_default_str();
+    std::size_t keep_mb = so.keep_bytes >> 20;
+    app.add_option("--keep-mb", keep_mb, "memory for the results kept for replay [MiB]")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1 << 20));
+    app.add_option("--max-frames", so.limits.max_frames,
+                   "frames one request may make (the default streams completely to a live subscriber)")
+        ->capture_default_str()
+        ->check(CLI::Range(100, 10'000'000));
     app.add_option("--max-primitives", so.limits.max_primitives,
                    "largest search budget a request may ask for")
         ->capture_default_str();
@@ -70,6 +76,8 @@ int main(int argc, char** argv)
     CLI11_PARSE(app, argc, argv);
     spdlog::set_level(spdlog::level::from_str(log_level));
     spdlog::set_pattern("%Y-%m-%d %H:%M:%S.%e %^%l%$ %v");
+    so.keep_bytes = keep_mb << 20;
+    inhabit::dds::set_drop_reporter([](const std::string& line) { spdlog::warn("{}", line); });
 
     // Signals are taken by sigtimedwait below, never by a handler on a random thread: block them
     // before any thread starts so every thread inherits the mask.

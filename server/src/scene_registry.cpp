@@ -1,6 +1,7 @@
 #include <inhabit/geometry/navmesh_cache.hpp>
 #include <inhabit/geometry/scene_io.hpp>
 #include <inhabit/geometry/sdf_cache.hpp>
+#include <inhabit/idl/Heartbeat.h>
 #include <inhabit/server/scene_registry.hpp>
 
 #include <fmt/format.h>
@@ -201,7 +202,14 @@ SceneLookup SceneRegistry::get(const std::string& scene_id)
         out.scene = pending.get();
     } catch (const std::exception& e) {
         out.error = msg::BAD_REQUEST;
-        out.message = fmt::format("scene '{}' cannot be loaded: {}", scene_id, e.what());
+        // Paths relative to the root: a client has no business knowing the server's file system.
+        std::string why = e.what();
+        for (const std::string& prefix : {root_.string() + "/", root_.string()}) {
+            for (auto at = why.find(prefix); at != std::string::npos; at = why.find(prefix, at)) {
+                why.replace(at, prefix.size(), "");
+            }
+        }
+        out.message = fmt::format("scene '{}' cannot be loaded: {}", scene_id, why);
         out.from_cache = false;
     }
     return out;
@@ -209,15 +217,30 @@ SceneLookup SceneRegistry::get(const std::string& scene_id)
 
 std::vector<std::string> SceneRegistry::available() const
 {
+    // The heartbeat asks every second: scan the root at most every 10 s.
+    const std::lock_guard lock(listing_mutex_);
+    const auto now = std::chrono::steady_clock::now();
+    if (listed_at_ && now - *listed_at_ < std::chrono::seconds(10)) {
+        return listing_;
+    }
     std::vector<std::string> ids;
     std::error_code ec;
     for (auto it = fs::recursive_directory_iterator(root_, ec);
-         !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
-        if (it->is_regular_file() && it->path().extension() == ".json") {
-            ids.push_back(fs::relative(it->path(), root_).generic_string());
+         !ec && it != fs::recursive_directory_iterator() && ids.size() < msg::MAX_SCENES_LISTED;
+         it.increment(ec)) {
+        if (it->path().extension() != ".json") {
+            continue;
+        }
+        // The name as it stands under the root (never where a link points), and only when it
+        // resolves to a scene inside the root, as a request for it would.
+        const std::string id = it->path().lexically_relative(root_).generic_string();
+        if (std::holds_alternative<fs::path>(resolve(root_, id))) {
+            ids.push_back(id);
         }
     }
     std::sort(ids.begin(), ids.end());
+    listing_ = ids;
+    listed_at_ = now;
     return ids;
 }
 

@@ -10,28 +10,47 @@ namespace inhabit::server {
 
 struct Service::Job {
     msg::SynthesisRequest request;
-    std::string peer;
+    std::string peer; // the owner: the participant key of the sender
     std::atomic<bool> stop{false};
     std::atomic<bool> shutting_down{false};
-    bool running = false; // under the service mutex
+    std::atomic<bool> over_budget{false};
+    bool running = false;      // under the service mutex
+    std::string cancel_reason; // under the service mutex: why it was stopped
 };
 
 struct Service::Result {
     msg::SkeletonDescription skeleton;
     std::vector<msg::MotionFrame> frames;
     msg::Status status;
+    std::string owner;
+    std::size_t bytes = 0;
 };
 
 namespace {
 
-msg::Status status_of(const msg::SynthesisRequest& r, msg::RequestState state)
+msg::Status status_of(const msg::SynthesisRequest& r, msg::RequestState state, const std::string& owner)
 {
     msg::Status s;
     s.api_version(msg::CURRENT_API);
     s.request_id(r.request_id());
     s.client_id(r.client_id());
     s.state(state);
+    s.owner(owner);
     return s;
+}
+
+// What a kept frame costs in memory (the frame and what its sequences and strings hold).
+std::size_t frame_bytes(const msg::MotionFrame& f)
+{
+    return sizeof(msg::MotionFrame) + f.joint_rotations().capacity() * sizeof(msg::Quat) +
+           f.markers().capacity() * sizeof(msg::Vec3) + f.request_id().capacity() +
+           f.character_id().capacity();
+}
+
+// Ids as they go into log lines: bounded and escaped.
+std::string id(const std::string& s)
+{
+    return dds::printable(s, 64);
 }
 
 } // namespace
@@ -40,7 +59,7 @@ msg::Status status_of(const msg::SynthesisRequest& r, msg::RequestState state)
 // (at most four a second, and at every new task).
 class Service::Recorder : public FrameOutput {
 public:
-    Recorder(Service& service, const msg::SynthesisRequest& r) : service_(service), request_(r)
+    Recorder(Service& service, Job& job) : service_(service), job_(job), request_(job.request)
     {
         result_ = std::make_shared<Result>();
     }
@@ -51,10 +70,16 @@ public:
     }
     void frame(const msg::MotionFrame& f) override
     {
+        if (f.frame_index() >= service_.options_.limits.max_frames) {
+            job_.over_budget = true; // a walk that never arrives: end it instead of streaming forever
+            job_.stop = true;
+            return;
+        }
         service_.out_.frame(f);
         if (recording_) {
+            result_->bytes += frame_bytes(f);
             result_->frames.push_back(f);
-            recording_ = result_->frames.size() <= service_.options_.keep_frames;
+            recording_ = result_->bytes <= service_.options_.keep_bytes;
         }
         frames_ = f.frame_index() + 1;
     }
@@ -66,7 +91,7 @@ public:
         }
         last_task_ = task;
         last_ = now;
-        msg::Status s = status_of(request_, msg::RUNNING);
+        msg::Status s = status_of(request_, msg::RUNNING, job_.peer);
         s.progress(p);
         s.task_index(task);
         s.frames(frames_);
@@ -77,6 +102,7 @@ public:
 
 private:
     Service& service_;
+    Job& job_;
     const msg::SynthesisRequest& request_;
     std::shared_ptr<Result> result_;
     bool recording_ = true;
@@ -101,26 +127,28 @@ Service::~Service()
     shutdown();
 }
 
-void Service::reject(const msg::SynthesisRequest& r, const Rejection& why)
+void Service::reject(const msg::SynthesisRequest& r, const Rejection& why, const std::string& to)
 {
-    spdlog::info("request '{}' from '{}' rejected ({}): {}", r.request_id(), r.client_id(),
-                 dds::error_name(why.code), why.message);
+    spdlog::info("request '{}' from '{}' rejected ({}): {}", id(r.request_id()), id(r.client_id()),
+                 dds::error_name(why.code), dds::printable(why.message, 300));
     {
         const std::lock_guard lock(mutex_);
         ++counts_.rejected;
     }
-    out_.status(failed_status(r, why));
+    msg::Status s = failed_status(r, why);
+    s.owner(to);
+    out_.status(s);
 }
 
 void Service::submit(const msg::SynthesisRequest& r, const std::string& peer)
 {
     if (auto why = validate_request(r, options_.limits)) {
-        reject(r, *why);
+        reject(r, *why, peer);
         return;
     }
     for (std::size_t i = 0; i < r.tasks().size(); ++i) {
         if (auto why = synthesizer_.unavailable(r.tasks()[i].kind())) {
-            reject(r, {msg::UNAVAILABLE, fmt::format("task {}: {}", i, *why), std::nullopt});
+            reject(r, {msg::UNAVAILABLE, fmt::format("task {}: {}", i, *why), std::nullopt}, peer);
             return;
         }
     }
@@ -138,7 +166,7 @@ void Service::submit(const msg::SynthesisRequest& r, const std::string& peer)
             why = Rejection{msg::BAD_REQUEST,
                             fmt::format("request id '{}' is already queued or running; give every request "
                                         "its own id",
-                                        r.request_id()),
+                                        dds::printable(r.request_id())),
                             std::nullopt};
         } else if (queue_.size() >= options_.queue_capacity) {
             why = Rejection{msg::BUSY,
@@ -153,12 +181,13 @@ void Service::submit(const msg::SynthesisRequest& r, const std::string& peer)
         }
     }
     if (why) {
-        reject(r, *why);
+        reject(r, *why, peer); // to the sender only: a request with that id, if any, is untouched
         return;
     }
-    spdlog::info("request '{}' from '{}' queued ({} tasks in '{}', position {})", r.request_id(),
-                 r.client_id(), r.tasks().size(), r.scene_id(), position);
-    out_.status(status_of(r, msg::QUEUED));
+    spdlog::info("request '{}' from '{}' queued ({} tasks in '{}', position {}{})", id(r.request_id()),
+                 id(r.client_id()), r.tasks().size(), id(r.scene_id()), position,
+                 r.detach() ? ", detached" : "");
+    out_.status(status_of(r, msg::QUEUED, peer));
     work_cv_.notify_one();
 }
 
@@ -190,6 +219,9 @@ void Service::worker_loop()
 void Service::run(Job& job)
 {
     const msg::SynthesisRequest& r = job.request;
+    auto status_of = [&](const msg::SynthesisRequest& req, msg::RequestState state) {
+        return server::status_of(req, state, job.peer);
+    };
     msg::Status final_status;
     std::shared_ptr<Result> result;
     try {
@@ -202,13 +234,14 @@ void Service::run(Job& job)
         }
         if (why) {
             final_status = failed_status(r, *why);
+            final_status.owner(job.peer);
         } else if (job.stop) {
             final_status = status_of(r, msg::CANCELLED);
         } else {
             out_.await_peer(job.peer, options_.await_peer);
             msg::Status running = status_of(r, msg::RUNNING);
             out_.status(running);
-            Recorder rec(*this, r);
+            Recorder rec(*this, job);
             const SynthesisOutcome o = synthesizer_.run(*scene.scene, r, rec, job.stop);
             final_status = status_of(r, o.state);
             final_status.error(o.error);
@@ -216,8 +249,18 @@ void Service::run(Job& job)
             final_status.frames(o.frames);
             final_status.task_index(r.tasks().empty() ? 0 : static_cast<std::uint32_t>(r.tasks().size() - 1));
             final_status.progress(o.state == msg::DONE ? 1.0 : 0.0);
-            spdlog::info("request '{}' {}: {} frames ({:.1f} s of motion) in {:.2f} s — {}", r.request_id(),
-                         dds::state_name(o.state), o.frames, o.motion_seconds, o.compute_seconds, o.message);
+            if (job.over_budget) {
+                final_status.state(msg::FAILED);
+                final_status.error(msg::BAD_REQUEST);
+                final_status.message(fmt::format("the motion ran past {} frames ({:.0f} s), the most one "
+                                                 "request may make; split the tasks into several requests",
+                                                 options_.limits.max_frames,
+                                                 options_.limits.max_frames / 40.0));
+                final_status.frames(rec.frames());
+            }
+            spdlog::info("request '{}' {}: {} frames ({:.1f} s of motion) in {:.2f} s — {}",
+                         id(r.request_id()), dds::state_name(final_status.state()), final_status.frames(),
+                         o.motion_seconds, o.compute_seconds, final_status.message());
             if (o.state == msg::DONE) {
                 result = rec.result();
             }
@@ -226,14 +269,19 @@ void Service::run(Job& job)
         final_status = status_of(r, msg::FAILED);
         final_status.error(msg::INTERNAL);
         final_status.message(fmt::format("internal error: {}", e.what()));
-        spdlog::error("request '{}': {}", r.request_id(), e.what());
+        spdlog::error("request '{}': {}", id(r.request_id()), e.what());
     }
     if (job.shutting_down && final_status.state() == msg::CANCELLED) {
         final_status.state(msg::FAILED);
         final_status.error(msg::SHUTTING_DOWN);
         final_status.message("the server shut down during the request; send it again to another server");
-    } else if (final_status.state() == msg::CANCELLED && final_status.message().empty()) {
-        final_status.message("cancelled before it started");
+    } else if (final_status.state() == msg::CANCELLED) {
+        const std::lock_guard lock(mutex_);
+        if (!job.cancel_reason.empty()) {
+            final_status.message(job.cancel_reason);
+        } else if (final_status.message().empty()) {
+            final_status.message("cancelled before it started");
+        }
     }
     out_.status(final_status);
     {
@@ -251,6 +299,7 @@ void Service::run(Job& job)
     }
     if (result) {
         result->status = final_status;
+        result->owner = job.peer;
         keep_result(std::move(result));
     }
 }
@@ -263,15 +312,15 @@ void Service::keep_result(std::shared_ptr<const Result> result)
                                       return old->status.request_id() == result->status.request_id();
                                   }),
                    results_.end());
-    result_frames_ = 0;
+    result_bytes_ = 0;
     for (const auto& old : results_) {
-        result_frames_ += old->frames.size();
+        result_bytes_ += old->bytes;
     }
     results_.push_back(std::move(result));
-    result_frames_ += results_.back()->frames.size();
+    result_bytes_ += results_.back()->bytes;
     while (results_.size() > 1 &&
-           (results_.size() > options_.keep_results || result_frames_ > options_.keep_frames)) {
-        result_frames_ -= results_.front()->frames.size();
+           (results_.size() > options_.keep_results || result_bytes_ > options_.keep_bytes)) {
+        result_bytes_ -= results_.front()->bytes;
         results_.pop_front();
     }
     counts_.kept_results = results_.size();
@@ -333,11 +382,12 @@ void Service::load_scene(const msg::SceneLoadRequest& r)
     post_aux([this, r, fail] {
         const SceneLookup l = scenes_.get(r.scene_id());
         if (!l.ok()) {
-            spdlog::info("scene '{}' for '{}': {}", r.scene_id(), r.client_id(), l.message);
+            spdlog::info("scene '{}' for '{}': {}", id(r.scene_id()), id(r.client_id()),
+                         dds::printable(l.message, 300));
             fail(l.message);
             return;
         }
-        spdlog::info("scene '{}' for '{}': {} objects, {}", l.scene->id, r.client_id(),
+        spdlog::info("scene '{}' for '{}': {} objects, {}", id(l.scene->id), id(r.client_id()),
                      l.scene->scene.objects.size(),
                      l.from_cache ? "in memory" : fmt::format("loaded in {:.2f} s", l.scene->load_seconds));
         out_.scene_info(scene_info(*l.scene, r.request_id(), l.from_cache));
@@ -362,55 +412,128 @@ std::vector<std::string> Service::preload(const std::vector<std::string>& ids)
     return failures;
 }
 
-void Service::cancel(const msg::CancelRequest& c)
+bool Service::stop_locked(const std::shared_ptr<Job>& job, std::string reason)
+{
+    job->stop = true;
+    job->cancel_reason = std::move(reason);
+    if (job->running) {
+        return false;
+    }
+    queue_.erase(std::remove(queue_.begin(), queue_.end(), job), queue_.end());
+    active_.erase(job->request.request_id());
+    --counts_.queued;
+    ++counts_.cancelled;
+    return true;
+}
+
+void Service::cancel(const msg::CancelRequest& c, const std::string& peer)
 {
     msg::SynthesisRequest who;
     who.request_id(c.request_id());
     who.client_id(c.client_id());
     std::shared_ptr<Job> job;
     bool was_queued = false;
-    bool finished = false;
+    std::optional<Rejection> refused;
     {
         const std::lock_guard lock(mutex_);
         if (const auto it = active_.find(c.request_id()); it != active_.end()) {
-            job = it->second;
-            job->stop = true;
-            if (!job->running) {
-                queue_.erase(std::remove(queue_.begin(), queue_.end(), job), queue_.end());
-                active_.erase(it);
-                --counts_.queued;
-                ++counts_.cancelled;
-                was_queued = true;
+            const bool owner =
+                it->second->peer == peer || (!it->second->request.cancel_key().empty() &&
+                                             it->second->request.cancel_key() == c.cancel_key());
+            if (owner) {
+                job = it->second;
+                was_queued =
+                    stop_locked(job, fmt::format("cancelled by '{}'{}", dds::printable(c.client_id()),
+                                                 job->running ? "" : " while queued"));
+            } else {
+                refused = Rejection{msg::NOT_OWNER,
+                                    fmt::format("cancel: request '{}' belongs to another client; only the "
+                                                "client that sent it (or one holding its cancel key) can "
+                                                "cancel it",
+                                                dds::printable(c.request_id())),
+                                    std::nullopt};
             }
         } else {
-            finished = std::any_of(results_.begin(), results_.end(), [&](const auto& res) {
+            const auto kept = std::find_if(results_.begin(), results_.end(), [&](const auto& res) {
                 return res->status.request_id() == c.request_id();
             });
+            refused = Rejection{msg::BAD_REQUEST,
+                                kept != results_.end()
+                                    ? fmt::format("cancel: request '{}' has already finished ({})",
+                                                  dds::printable(c.request_id()),
+                                                  dds::state_name((*kept)->status.state()))
+                                    : fmt::format("cancel: no queued or running request '{}'",
+                                                  dds::printable(c.request_id())),
+                                std::nullopt};
         }
     }
-    if (job == nullptr) {
-        if (finished) {
-            spdlog::info("cancel of '{}' from '{}': already finished", c.request_id(), c.client_id());
-            return; // its final status stands
-        }
-        reject(who, {msg::BAD_REQUEST,
-                     fmt::format("cancel: no queued or running request '{}'", c.request_id()), std::nullopt});
+    if (refused) {
+        reject(who, *refused, peer); // addressed to the asker: the request itself is untouched
         return;
     }
-    spdlog::info("cancel of '{}' from '{}' ({})", c.request_id(), c.client_id(),
+    spdlog::info("cancel of '{}' from '{}' ({})", id(c.request_id()), id(c.client_id()),
                  was_queued ? "queued" : "running");
     if (was_queued) {
-        msg::Status s = status_of(job->request, msg::CANCELLED);
-        s.message(fmt::format("cancelled by '{}' while queued", c.client_id()));
+        msg::Status s = status_of(job->request, msg::CANCELLED, job->peer);
+        s.message(fmt::format("cancelled by '{}' while queued", dds::printable(c.client_id())));
+        out_.status(s);
+    }
+}
+
+void Service::requester_left(const std::string& peer)
+{
+    std::vector<std::shared_ptr<Job>> removed;
+    std::size_t stopped = 0;
+    {
+        const std::lock_guard lock(mutex_);
+        std::vector<std::shared_ptr<Job>> owned;
+        for (const auto& [rid, job] : active_) {
+            if (job->peer == peer && !job->request.detach()) {
+                owned.push_back(job);
+            }
+        }
+        for (const auto& job : owned) {
+            ++stopped;
+            if (stop_locked(job,
+                            "cancelled: the client that sent it left the DDS domain (send a request with "
+                            "detach to keep it running without its client)")) {
+                removed.push_back(job);
+            }
+        }
+    }
+    if (stopped > 0) {
+        spdlog::info("peer {} left: cancelling its {} request(s)", id(peer), stopped);
+    }
+    for (const auto& job : removed) {
+        msg::Status s = status_of(job->request, msg::CANCELLED, job->peer);
+        s.message(job->cancel_reason);
         out_.status(s);
     }
 }
 
 void Service::replay(const msg::ReplayRequest& r, const std::string& peer)
 {
-    msg::SynthesisRequest who;
-    who.request_id(r.request_id());
+    msg::SynthesisRequest who; // the replay's own stream: nothing goes out under the original id
+    who.request_id(r.reply_id());
     who.client_id(r.client_id());
+    if (r.api_version() != msg::CURRENT_API) {
+        reject(who,
+               {msg::BAD_REQUEST,
+                fmt::format("api_version {}: this server speaks version {}; update the client",
+                            r.api_version(), msg::CURRENT_API),
+                std::nullopt},
+               peer);
+        return;
+    }
+    if (r.reply_id().empty() || r.reply_id().size() > msg::MAX_ID_LENGTH || r.reply_id() == r.request_id()) {
+        reject(who,
+               {msg::BAD_REQUEST,
+                "replay: give a reply_id of its own (1 … 256 characters, not the request's id) to "
+                "publish the replay under",
+                std::nullopt},
+               peer);
+        return;
+    }
     std::shared_ptr<const Result> result;
     bool running = false;
     {
@@ -423,26 +546,43 @@ void Service::replay(const msg::ReplayRequest& r, const std::string& peer)
         running = active_.count(r.request_id()) != 0;
     }
     if (result == nullptr) {
-        reject(who, {msg::BAD_REQUEST,
-                     running ? fmt::format("replay: request '{}' is still being synthesized; its frames are "
-                                           "streaming now",
-                                           r.request_id())
-                             : fmt::format("replay: no finished request '{}' is kept (this server keeps the "
-                                           "last {} results)",
-                                           r.request_id(), options_.keep_results),
-                     std::nullopt});
+        reject(who,
+               {msg::BAD_REQUEST,
+                running ? fmt::format("replay: request '{}' is still being synthesized; its frames are "
+                                      "streaming now (watch it instead)",
+                                      dds::printable(r.request_id()))
+                        : fmt::format("replay: no finished request '{}' is kept (this server keeps the "
+                                      "last {} results)",
+                                      dds::printable(r.request_id()), options_.keep_results),
+                std::nullopt},
+               peer);
         return;
     }
-    post_aux([this, result, peer, client = r.client_id()] {
+    post_aux([this, result, peer, reply = r.reply_id(), client = r.client_id()] {
         out_.await_peer(peer, options_.await_peer);
-        spdlog::info("replaying '{}' ({} frames) for '{}'", result->status.request_id(),
-                     result->frames.size(), client);
-        out_.skeleton(result->skeleton);
+        spdlog::info("replaying '{}' ({} frames) for '{}' as '{}'", id(result->status.request_id()),
+                     result->frames.size(), id(client), id(reply));
+        msg::Status running = result->status; // the replay's own stream opens like a request's
+        running.request_id(reply);
+        running.owner(peer);
+        running.state(msg::RUNNING);
+        running.progress(0);
+        running.message(fmt::format("replaying '{}'", dds::printable(result->status.request_id())));
+        out_.status(running);
+        msg::SkeletonDescription sk = result->skeleton;
+        sk.request_id(reply);
+        out_.skeleton(sk);
         for (const auto& f : result->frames) {
-            out_.frame(f);
+            msg::MotionFrame copy = f;
+            copy.request_id(reply);
+            out_.frame(copy);
         }
         msg::Status s = result->status;
-        s.message(fmt::format("replayed {} frames for '{}'", result->frames.size(), client));
+        s.request_id(reply);
+        s.owner(peer);
+        s.message(fmt::format("replay of '{}': {} frames for '{}'",
+                              dds::printable(result->status.request_id()), result->frames.size(),
+                              dds::printable(client)));
         out_.status(s);
     });
 }
@@ -472,7 +612,8 @@ void Service::shutdown()
         reject(job->request,
                {msg::SHUTTING_DOWN,
                 "the server shut down before the request started; send it again to another server",
-                std::nullopt});
+                std::nullopt},
+               job->peer);
     }
     work_cv_.notify_all();
     aux_cv_.notify_all();

@@ -13,6 +13,8 @@ namespace inhabit::server {
 
 namespace {
 
+constexpr double kFps = 40.0; // frames per second of every synthesized motion
+
 Rejection bad(std::string m)
 {
     return {msg::BAD_REQUEST, std::move(m), std::nullopt};
@@ -21,6 +23,11 @@ Rejection bad(std::string m)
 bool finite(const msg::Vec2& v)
 {
     return std::isfinite(v.x()) && std::isfinite(v.y());
+}
+
+bool in_range(const msg::Vec2& v)
+{
+    return std::abs(v.x()) <= kMaxCoordinate && std::abs(v.y()) <= kMaxCoordinate;
 }
 
 std::string object_list(const geometry::Scene& s)
@@ -66,6 +73,11 @@ std::optional<Rejection> validate_request(const msg::SynthesisRequest& r, const 
     if (!finite(c.start()) || !std::isfinite(c.heading())) {
         return bad("character: the start position or heading is NaN or infinite");
     }
+    if (!in_range(c.start()) || std::abs(c.heading()) > 1e3) {
+        return bad(fmt::format("character: the start ({:.4g}, {:.4g}) or heading {:.4g} is out of range "
+                               "(coordinates within ±{:.0f} m, heading in radians)",
+                               c.start().x(), c.start().y(), c.heading(), kMaxCoordinate));
+    }
     const auto& b = r.budget();
     if (b.root_samples() > lim.max_root_samples || b.children() > lim.max_children ||
         b.keep() > lim.max_keep || b.max_primitives() > lim.max_primitives) {
@@ -74,6 +86,7 @@ std::optional<Rejection> validate_request(const msg::SynthesisRequest& r, const 
             b.root_samples(), b.children(), b.keep(), b.max_primitives(), lim.max_root_samples,
             lim.max_children, lim.max_keep, lim.max_primitives));
     }
+    double waits = 0;
     for (std::size_t i = 0; i < r.tasks().size(); ++i) {
         const msg::Task& t = r.tasks()[i];
         const std::string where = fmt::format("task {} ({})", i, dds::task_name(t.kind()));
@@ -81,6 +94,11 @@ std::optional<Rejection> validate_request(const msg::SynthesisRequest& r, const 
         case msg::WALK_TO:
             if (t.object_id().empty() && !finite(t.point())) {
                 return bad(where + ": the point is NaN or infinite");
+            }
+            if (t.object_id().empty() && !in_range(t.point())) {
+                return bad(fmt::format("{}: the point ({:.4g}, {:.4g}) is out of range (coordinates within "
+                                       "±{:.0f} m)",
+                                       where, t.point().x(), t.point().y(), kMaxCoordinate));
             }
             break;
         case msg::SIT_ON:
@@ -96,6 +114,7 @@ std::optional<Rejection> validate_request(const msg::SynthesisRequest& r, const 
                 return bad(
                     fmt::format("{}: {} s; give 0 < seconds ≤ {}", where, t.seconds(), lim.max_wait_seconds));
             }
+            waits += t.seconds();
             break;
         default:
             return bad(fmt::format("task {}: unknown task kind {}", i, static_cast<int>(t.kind())));
@@ -104,12 +123,42 @@ std::optional<Rejection> validate_request(const msg::SynthesisRequest& r, const 
             return bad(where + ": object id too long");
         }
     }
+    if (waits * kFps > lim.max_frames) {
+        return bad(fmt::format("the waits add up to {:.0f} s of motion; a request makes at most {} frames "
+                               "({:.0f} s at {:.0f} fps): split it into several requests",
+                               waits, lim.max_frames, lim.max_frames / kFps, kFps));
+    }
     return std::nullopt;
 }
 
 std::optional<Rejection> validate_in_scene(const msg::SynthesisRequest& r, const LoadedScene& s,
                                            const RequestLimits& lim)
 {
+    // Points far outside the scene are answered from the point pulled into the scene's bounds,
+    // before any path query: one at 1e9 m took seconds and named a wrong closest point.
+    const geometry::AABB bounds = s.scene.bounds();
+    auto outside = [&](const Eigen::Vector2d& p) {
+        return p.x() < bounds.min.x() - lim.scene_margin || p.x() > bounds.max.x() + lim.scene_margin ||
+               p.y() < bounds.min.y() - lim.scene_margin || p.y() > bounds.max.y() + lim.scene_margin;
+    };
+    auto clamped = [&](const Eigen::Vector2d& p) {
+        return Eigen::Vector2d(std::clamp(p.x(), bounds.min.x(), bounds.max.x()),
+                               std::clamp(p.y(), bounds.min.y(), bounds.max.y()));
+    };
+    auto spans = [&] {
+        return fmt::format("scene '{}' spans x {:.2f} … {:.2f}, y {:.2f} … {:.2f} m", s.id, bounds.min.x(),
+                           bounds.max.x(), bounds.min.y(), bounds.max.y());
+    };
+    {
+        const Eigen::Vector2d p(r.character().start().x(), r.character().start().y());
+        if (outside(p)) {
+            const Eigen::Vector2d on = s.navmeshes.loose.closest_point(clamped(p)).point;
+            return bad(
+                fmt::format("the start ({:.4g}, {:.4g}) is not on the walkable floor: it is outside the "
+                            "scene ({}); the closest walkable point is ({:.2f}, {:.2f})",
+                            p.x(), p.y(), spans(), on.x(), on.y()));
+        }
+    }
     const Eigen::Vector2d start(r.character().start().x(), r.character().start().y());
     const geometry::MeshPoint on = s.navmeshes.loose.closest_point(start);
     if ((on.point - start).norm() > lim.max_start_snap) {
@@ -149,6 +198,18 @@ std::optional<Rejection> validate_in_scene(const msg::SynthesisRequest& r, const
         if (t.kind() == msg::WALK_TO || t.kind() == msg::SIT_ON || t.kind() == msg::LIE_ON) {
             const Eigen::Vector2d goal = t.object_id().empty() ? Eigen::Vector2d(t.point().x(), t.point().y())
                                                                : s.approach(*s.find(t.object_id()));
+            if (outside(goal)) {
+                const geometry::Navmesh& nav = s.navmeshes.loose;
+                const geometry::MeshPoint from = nav.closest_point(at);
+                const int component =
+                    from.triangle >= 0 ? nav.components()[static_cast<std::size_t>(from.triangle)] : -1;
+                const Eigen::Vector2d closest = nav.closest_point(clamped(goal), component).point;
+                return Rejection{msg::UNREACHABLE,
+                                 fmt::format("{}: the point ({:.4g}, {:.4g}) is outside the scene ({}); the "
+                                             "closest reachable point is ({:.2f}, {:.2f})",
+                                             where, goal.x(), goal.y(), spans(), closest.x(), closest.y()),
+                                 closest};
+            }
             const geometry::PathResult p = query.find(at, goal);
             if (p.status == geometry::PathStatus::unreachable) {
                 return Rejection{msg::UNREACHABLE, fmt::format("{}: {}", where, p.message),

@@ -213,3 +213,32 @@ TEST(SceneRegistry, KeepsNavmeshesAndSdfsOnDiskAcrossRestarts)
 }
 
 } // namespace
+
+namespace {
+
+// The scene list names scenes as they stand under the root: a link's own name, never where it
+// points, and nothing that resolves outside the root (the heartbeat carries this list to anyone).
+TEST(SceneRegistry, ListsScenesByTheirNamesUnderTheRootOnly)
+{
+    const fs::path base =
+        fs::temp_directory_path() / ("inhabit-registry-links-" + std::to_string(::getpid()));
+    fs::remove_all(base);
+    const fs::path root = base / "root";
+    const fs::path secret = base / "elsewhere";
+    fs::create_directories(root / "sub");
+    fs::create_directories(secret);
+    fs::copy_file(scenes_root / "living_room.json", root / "sub" / "room.json");
+    std::ofstream(secret / "private.json") << "{}";
+    fs::create_symlink(root / "sub" / "room.json", root / "alias.json"); // inside: listed as alias.json
+    fs::create_symlink(secret / "private.json", root / "leak.json");     // outside: not listed
+    fs::create_directory_symlink(secret, root / "linked-dir");           // not followed
+    const is::SceneRegistry reg(root);
+    EXPECT_EQ(reg.available(), (std::vector<std::string>{"alias.json", "sub/room.json"}));
+    for (const auto& id : reg.available()) {
+        EXPECT_EQ(id.find("elsewhere"), std::string::npos) << id;
+        EXPECT_EQ(id.find(".."), std::string::npos) << id;
+    }
+    fs::remove_all(base);
+}
+
+} // namespace

@@ -61,6 +61,7 @@ public:
     Process& operator=(const Process&) = delete;
 
     bool started() const { return pid_ > 0; }
+    pid_t pid() const { return pid_; }
     bool running()
     {
         if (pid_ <= 0 || status_) {

@@ -7,10 +7,6 @@
 #include <inhabit/idl/dds.hpp>
 #include <inhabit/motion/bvh.hpp>
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/publisher/Publisher.hpp>
-#include <fastdds/dds/topic/TopicDataType.hpp>
-#include <fastdds/rtps/common/SerializedPayload.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -21,143 +17,15 @@
 #include <map>
 #include <mutex>
 
-#include "process.hpp"
+#include "harness.hpp"
 
 namespace fs = std::filesystem;
 namespace ic = inhabit::client;
 namespace msg = inhabit::msg;
-using inhabit::test::Domain;
-using inhabit::test::Process;
+using namespace inhabit::test;
 using namespace std::chrono_literals;
 
 namespace {
-
-const fs::path bin = INHABIT_BIN_DIR;
-const fs::path source = INHABIT_SOURCE_DIR;
-
-fs::path temp_dir(const std::string& name)
-{
-    const fs::path d =
-        fs::temp_directory_path() / ("inhabit-service-test-" + std::to_string(::getpid())) / name;
-    fs::create_directories(d);
-    return d;
-}
-
-// Collects one request's stream as a subscriber sees it.
-struct Stream {
-    std::mutex m;
-    std::vector<msg::MotionFrame> frames;
-    std::vector<msg::Status> statuses;
-    int skeletons = 0;
-    ic::Handlers handlers()
-    {
-        ic::Handlers h;
-        h.on_frame = [this](const msg::MotionFrame& f) {
-            const std::lock_guard lock(m);
-            frames.push_back(f);
-        };
-        h.on_status = [this](const msg::Status& s) {
-            const std::lock_guard lock(m);
-            statuses.push_back(s);
-        };
-        h.on_skeleton = [this](const msg::SkeletonDescription& s) {
-            const std::lock_guard lock(m);
-            EXPECT_EQ(s.joint_names().size(), 22u);
-            ++skeletons;
-        };
-        return h;
-    }
-    /// Every frame 0 … n−1 exactly once, in order, the last one flagged.
-    void expect_complete(std::uint32_t n)
-    {
-        const std::lock_guard lock(m);
-        ASSERT_EQ(frames.size(), n);
-        for (std::uint32_t i = 0; i < n; ++i) {
-            ASSERT_EQ(frames[i].frame_index(), i) << "frame out of order or missing";
-            EXPECT_EQ(frames[i].last(), i + 1 == n);
-            EXPECT_EQ(frames[i].joint_rotations().size(), 22u);
-        }
-        EXPECT_GE(skeletons, 1);
-    }
-    std::size_t size()
-    {
-        const std::lock_guard lock(m);
-        return frames.size();
-    }
-};
-
-msg::Task walk(double x, double y)
-{
-    msg::Task t;
-    t.kind(msg::WALK_TO);
-    t.point().x(x);
-    t.point().y(y);
-    return t;
-}
-
-msg::SynthesisRequest request(const std::vector<msg::Task>& tasks,
-                              const std::string& scene = "living_room.json")
-{
-    msg::SynthesisRequest r;
-    r.scene_id(scene);
-    r.character().character_id("test");
-    r.character().height(1.75);
-    r.character().start().x(3.0);
-    r.character().start().y(0.4);
-    r.tasks(tasks);
-    r.seed(7);
-    return r;
-}
-
-// Walks around the room several times with a large search: seconds of compute, so a test can act
-// in the middle of it.
-msg::SynthesisRequest long_request()
-{
-    msg::SynthesisRequest r = request({walk(5.5, 4.5), walk(0.6, 4.5), walk(3.0, 0.4), walk(5.5, 4.5),
-                                       walk(0.6, 4.5), walk(3.0, 0.4), walk(5.5, 4.5), walk(0.6, 4.5)});
-    r.budget().root_samples(64); // ~8 s of compute for ~2 min of motion
-    r.budget().children(12);
-    r.budget().keep(4);
-    return r;
-}
-
-class Server {
-public:
-    explicit Server(const Domain& d, std::vector<std::string> extra = {},
-                    const fs::path& root = source / "data" / "scenes",
-                    const std::vector<std::string>& env = {})
-    {
-        std::vector<std::string> args{(bin / "inhabitd").string(), "--domain", d.str(), "--scene-root",
-                                      root.string()};
-        if (std::find(extra.begin(), extra.end(), "--models") == extra.end()) {
-            args.insert(args.end(), {"--models", (source / "models").string()});
-        }
-        args.insert(args.end(), extra.begin(), extra.end());
-        log_ = temp_dir("logs") / ("inhabitd-" + std::to_string(counter_++) + ".log");
-        process = std::make_unique<Process>(args, log_, env);
-    }
-    std::unique_ptr<Process> process;
-
-private:
-    fs::path log_;
-    static inline int counter_ = 0;
-};
-
-std::unique_ptr<ic::Client> connect(const Domain& d, bool ros2 = false, std::string id = "test-client")
-{
-    auto c = std::make_unique<ic::Client>(ic::ClientOptions{d.id(), ros2, std::move(id)});
-    EXPECT_TRUE(c->wait_for_server(20s)) << "no server";
-    return c;
-}
-
-msg::Status final_status(std::future<msg::Status>& f, std::chrono::seconds timeout = 120s)
-{
-    if (f.wait_for(timeout) != std::future_status::ready) {
-        ADD_FAILURE() << "no final status within " << timeout.count() << " s";
-        return {};
-    }
-    return f.get();
-}
 
 TEST(Service, LoadsASceneAndDescribesIt)
 {
@@ -220,6 +88,7 @@ TEST(Service, ReadsItsConfigFileAndFlagsWin)
     };
     set("scene-root", quoted(source / "data" / "scenes"));
     set("models", quoted(source / "models"));
+    set("cache-dir", quoted(temp_dir("config") / "cache"));
     set("workers", "3");
     set("queue", "5");
     const fs::path file = temp_dir("config") / "inhabitd.toml";
@@ -391,12 +260,10 @@ TEST(Service, CancelsARunningRequest)
         std::this_thread::sleep_for(10ms);
     }
     ASSERT_GE(s.size(), 20u);
-    Process cli({(bin / "inhabit").string(), "--domain", d.str(), "cancel", "to-cancel"},
-                temp_dir("logs") / "cancel.log");
+    auto answer = client->cancel("to-cancel"); // the owner's cancel
     const msg::Status st = final_status(done, 30s);
     EXPECT_EQ(st.state(), msg::CANCELLED) << st.message();
-    EXPECT_EQ(cli.wait(30s), 0) << cli.output();
-    EXPECT_NE(cli.output().find("cancelled"), std::string::npos) << cli.output();
+    EXPECT_EQ(final_status(answer, 30s).state(), msg::CANCELLED);
     std::this_thread::sleep_for(300ms);
     const std::size_t n = s.size();
     std::this_thread::sleep_for(500ms);
@@ -445,7 +312,7 @@ TEST(Service, AnswersEveryBadRequestAndKeepsServing)
         t.object_id("piano");
         add("unknown object", request({t}), msg::UNKNOWN_OBJECT, "no object 'piano'");
     }
-    add("unreachable", request({walk(30, 1)}), msg::UNREACHABLE, "walkable");
+    add("unreachable", request({walk(30, 1)}), msg::UNREACHABLE, "closest reachable point");
     {
         auto r = request({walk(1, 1)});
         r.character().start().x(std::numeric_limits<double>::quiet_NaN());
@@ -491,6 +358,8 @@ TEST(Service, AnswersEveryBadRequestAndKeepsServing)
         EXPECT_EQ(s.error(), c.code) << ic::to_string(s.error()) << ": " << s.message();
         EXPECT_NE(s.message().find(c.says), std::string::npos) << s.message();
         EXPECT_FALSE(s.message().empty());
+        EXPECT_EQ(s.message().find(root.string()), std::string::npos)
+            << "shows the server's paths: " << s.message();
         if (c.name == "unreachable") {
             EXPECT_GT(std::hypot(s.closest_reachable().x(), s.closest_reachable().y()), 0.0);
         }
@@ -516,26 +385,58 @@ TEST(Service, AnswersEveryBadRequestAndKeepsServing)
         ASSERT_EQ(fut.wait_for(20s), std::future_status::ready);
         EXPECT_NE(fut.get().message().find("api_version"), std::string::npos);
     }
-    // A duplicate id while the first is still running.
+    // What the client library refuses before sending, the server refuses too (a peer of our own).
+    {
+        inhabit::dds::Participant raw(d.id(), "raw");
+        auto w = raw.writer<msg::SynthesisRequest>();
+        std::mutex m;
+        std::map<std::string, msg::Status> got;
+        auto reader = raw.reader<msg::Status>([&](const msg::Status& s, const auto&) {
+            const std::lock_guard lock(m);
+            if (s.state() == msg::FAILED &&
+                (s.request_id() == "too-many" || s.request_id().rfind("long-id-", 0) == 0)) {
+                got[s.request_id().substr(0, 8)] = s; // (the kept statuses of the cases above arrive too)
+            }
+        });
+        for (int i = 0; i < 500 && (w.matched() == 0 || reader.matched() == 0); ++i) {
+            std::this_thread::sleep_for(10ms);
+        }
+        auto many = request(std::vector<msg::Task>(msg::MAX_TASKS + 1, walk(4, 1)));
+        many.api_version(msg::CURRENT_API);
+        many.request_id("too-many");
+        w.write(many);
+        auto long_id = request({walk(4, 1)});
+        long_id.api_version(msg::CURRENT_API);
+        long_id.request_id("long-id-" + std::string(1000, 'x'));
+        w.write(long_id);
+        for (int i = 0; i < 2000; ++i) {
+            {
+                const std::lock_guard lock(m);
+                if (got.size() == 2) {
+                    break;
+                }
+            }
+            std::this_thread::sleep_for(10ms);
+        }
+        const std::lock_guard lock(m);
+        ASSERT_EQ(got.size(), 2u);
+        EXPECT_NE(got["too-many"].message().find("at most"), std::string::npos) << got["too-many"].message();
+        EXPECT_NE(got["long-id-"].message().find("characters"), std::string::npos)
+            << got["long-id-"].message();
+    }
+    // A duplicate id from the same client while the first is still running: refused by the client
+    // library itself (its two streams could not be told apart); from another client, the server
+    // refuses it to that client alone (Reliability.OthersCannotDisturbARequest).
     {
         auto r = long_request();
         r.request_id("twice");
         auto first = client->synthesize(r);
-        std::this_thread::sleep_for(300ms);
-        std::promise<msg::Status> rejected;
-        auto w = client->watch("twice", {[&](const msg::Status& s) {
-                                             if (s.state() == msg::FAILED && s.error() == msg::BAD_REQUEST) {
-                                                 rejected.set_value(s);
-                                             }
-                                         },
-                                         {},
-                                         {}});
-        client->synthesize(r);
-        auto rf = rejected.get_future();
-        ASSERT_EQ(rf.wait_for(20s), std::future_status::ready);
-        EXPECT_NE(rf.get().message().find("already queued or running"), std::string::npos);
-        client->cancel("twice");
-        final_status(first);
+        auto second = client->synthesize(r);
+        const msg::Status s2 = final_status(second, 5s);
+        EXPECT_EQ(s2.state(), msg::FAILED);
+        EXPECT_NE(s2.message().find("already in flight"), std::string::npos) << s2.message();
+        EXPECT_EQ(client->cancel("twice").get().state(), msg::CANCELLED);
+        EXPECT_EQ(final_status(first).state(), msg::CANCELLED);
     }
     // After all that, the server is alive and synthesizes.
     auto ok = client->synthesize(request({walk(4.0, 1.0)}));
@@ -692,37 +593,8 @@ TEST(Service, SigtermDuringARequestEndsItWithAStatus)
     EXPECT_NE(server.process->output().find("shutting down"), std::string::npos);
 }
 
-// Raw bytes under the request type's name: what a broken or hostile peer could send.
-class RawBytes : public eprosima::fastdds::dds::TopicDataType {
-public:
-    RawBytes()
-    {
-        setName("inhabit::msg::SynthesisRequest");
-        m_typeSize = 1 << 20;
-        m_isGetKeyDefined = false;
-    }
-    bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override
-    {
-        const auto* v = static_cast<std::vector<unsigned char>*>(data);
-        std::memcpy(payload->data, v->data(), v->size());
-        payload->length = static_cast<std::uint32_t>(v->size());
-        return true;
-    }
-    bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t*, void*) override { return false; }
-    std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override
-    {
-        return [data] {
-            return static_cast<std::uint32_t>(static_cast<std::vector<unsigned char>*>(data)->size());
-        };
-    }
-    void* createData() override { return new std::vector<unsigned char>(); }
-    void deleteData(void* data) override { delete static_cast<std::vector<unsigned char>*>(data); }
-    bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
-};
-
 TEST(Service, SurvivesTruncatedAndMalformedSamples)
 {
-    namespace fdds = eprosima::fastdds::dds;
     const Domain d;
     Server server(d);
     auto client = connect(d);
@@ -730,28 +602,7 @@ TEST(Service, SurvivesTruncatedAndMalformedSamples)
     msg::SynthesisRequest r = request({walk(4, 1), walk(5, 4)});
     r.api_version(msg::CURRENT_API);
     r.request_id("cut");
-    msg::SynthesisRequestPubSubType t;
-    eprosima::fastrtps::rtps::SerializedPayload_t payload(t.getSerializedSizeProvider(&r)());
-    ASSERT_TRUE(t.serialize(&r, &payload));
-    const std::vector<unsigned char> whole(payload.data, payload.data + payload.length);
-
-    auto* factory = fdds::DomainParticipantFactory::get_instance();
-    fdds::DomainParticipant* p =
-        factory->create_participant(static_cast<fdds::DomainId_t>(d.id()), fdds::PARTICIPANT_QOS_DEFAULT);
-    ASSERT_NE(p, nullptr);
-    fdds::TypeSupport raw(new RawBytes());
-    ASSERT_TRUE(raw.register_type(p) == inhabit::dds::ReturnCode::RETCODE_OK);
-    fdds::Topic* topic = p->create_topic(inhabit::dds::topic_name(inhabit::dds::Channel::synthesis),
-                                         raw.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    fdds::Publisher* pub = p->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-    fdds::DataWriter* w =
-        pub->create_datawriter(topic, inhabit::dds::writer_qos(inhabit::dds::Channel::synthesis));
-    ASSERT_NE(w, nullptr);
-    fdds::PublicationMatchedStatus ms;
-    for (int i = 0; i < 500 && (w->get_publication_matched_status(ms), ms.current_count == 0); ++i) {
-        std::this_thread::sleep_for(10ms);
-    }
-    ASSERT_GT(ms.current_count, 0);
+    const std::vector<unsigned char> whole = wire(r);
     std::vector<std::vector<unsigned char>> samples;
     for (std::size_t cut : {4ul, 9ul, whole.size() / 3, whole.size() / 2, whole.size() - 3}) {
         samples.emplace_back(whole.begin(), whole.begin() + static_cast<long>(cut));
@@ -769,12 +620,7 @@ TEST(Service, SurvivesTruncatedAndMalformedSamples)
     noise[0] = 0;
     noise[1] = 1;
     samples.push_back(noise);
-    for (auto& s : samples) {
-        EXPECT_TRUE(w->write(&s));
-    }
-    std::this_thread::sleep_for(500ms);
-    p->delete_contained_entities();
-    factory->delete_participant(p);
+    send_raw(d, "synthesis", samples);
     EXPECT_TRUE(server.process->running());
     EXPECT_FALSE(client->last_status("cut").has_value()); // dropped, never half-read
     auto ok = client->synthesize(request({walk(4.0, 1.0)}));

@@ -20,9 +20,14 @@ struct ClientOptions {
     int domain = 0;
     bool ros2 = false;     ///< the server runs with --ros2
     std::string client_id; ///< empty: host name + pid
+    /// A request fails with SERVER_LOST when the server running it sent no heartbeat for this long
+    /// (it beats once a second), or when no server acknowledged it within `ack_timeout`.
+    std::chrono::milliseconds server_timeout{6000};
+    std::chrono::milliseconds ack_timeout{15000};
 };
 
-/// What a request's stream delivers. Every member is optional.
+/// What a request's stream delivers. Every member is optional. The skeleton always comes before
+/// the first frame (frames that overtake it on the wire are held back), and frames come in order.
 struct Handlers {
     std::function<void(const msg::Status&)> on_status;
     std::function<void(const msg::SkeletonDescription&)> on_skeleton;
@@ -79,17 +84,30 @@ public:
 
     /// Sends the request (api_version and client_id filled in; a request id made up if empty) and
     /// follows it: `h` gets its statuses, skeleton and frames; the future resolves with the final
-    /// status (done, failed, cancelled).
+    /// status (done, failed, cancelled). Only answers meant for this client count: a refusal of
+    /// someone else's request with the same id, or that request's frames, never reach `h`. The
+    /// request belongs to this client (only it can cancel it) and is cancelled when the client goes
+    /// away, unless `request.detach()` is set. When the server stops answering, the future resolves
+    /// FAILED / SERVER_LOST after ClientOptions::server_timeout.
     std::future<msg::Status> synthesize(msg::SynthesisRequest request, Handlers h = {});
     /// Follows a request sent by anyone (empty id: every request) until the watch is dropped.
+    /// Statuses come from the request's owner only (not refusals addressed to other clients).
     Watch watch(const std::string& request_id, Handlers h);
-    /// The last status seen of a request (statuses are kept by the server for late readers).
+    /// The last status seen of a request from its owner, or addressed to this client (statuses are
+    /// kept by the server for late readers).
     std::optional<msg::Status> last_status(const std::string& request_id) const;
-    void cancel(const std::string& request_id);
+    /// Asks the server to cancel a request of this client's (or one sent with `cancel_key`). The
+    /// future resolves with the request's CANCELLED status, or the answer addressed to this client
+    /// (NOT_OWNER, already finished, unknown), or SERVER_LOST.
+    std::future<msg::Status> cancel(const std::string& request_id, const std::string& cancel_key = {});
     /// Asks the server to publish a finished request again; the future resolves with its status.
+    /// The replay travels under an id of its own, so it cannot disturb anyone following the
+    /// request; `h` sees it under the request's id.
     std::future<msg::Status> replay(const std::string& request_id, Handlers h = {});
 
     const std::string& client_id() const;
+    /// This client's participant key: Status.owner of the requests it sends.
+    const std::string& key() const;
 
 private:
     struct Impl;

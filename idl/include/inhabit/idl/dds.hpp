@@ -19,6 +19,7 @@
 #include <inhabit/idl/ServicePubSubTypes.h>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -28,7 +29,9 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/SerializedPayload.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -47,8 +50,9 @@ using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
 
 enum class Channel { scene_load, scene_info, synthesis, status, skeleton, frames, cancel, replay, heartbeat };
 
-/// Samples of history a frames writer keeps for reliable delivery: 200 s of one character at 40 fps,
-/// 6 s of 32. A live subscriber that falls further behind than this loses frames.
+/// Frames a writer keeps unacknowledged (and a reader holds untaken): 200 s of one character at
+/// 40 fps. Frames are KEEP_ALL: a writer whose readers are this far behind waits for them (the
+/// server's frame() retries), instead of overwriting frames a slow subscriber has not read yet.
 inline constexpr int kFrameHistory = 8192;
 
 struct Naming {
@@ -71,22 +75,96 @@ std::string participant_key(const fdds::InstanceHandle_t& endpoint);
 /// The participant key of a sample's sender.
 std::string sender_key(const fdds::SampleInfo& info);
 
+/// `min_cap`: the fewest bytes a sample of the type may take however small its IDL bound (which
+/// counts every string at 255 characters): room for honest long strings on the small types.
 template <class T> struct TypeOf;
-#define INHABIT_DDS_TYPE(T, C)                                                                               \
+#define INHABIT_DDS_TYPE(T, C, MIN_CAP)                                                                      \
     template <> struct TypeOf<msg::T> {                                                                      \
         using PubSub = msg::T##PubSubType;                                                                   \
         static constexpr Channel channel = Channel::C;                                                       \
+        static constexpr std::uint32_t min_cap = MIN_CAP;                                                    \
     }
-INHABIT_DDS_TYPE(SceneLoadRequest, scene_load);
-INHABIT_DDS_TYPE(SceneInfo, scene_info);
-INHABIT_DDS_TYPE(SynthesisRequest, synthesis);
-INHABIT_DDS_TYPE(Status, status);
-INHABIT_DDS_TYPE(SkeletonDescription, skeleton);
-INHABIT_DDS_TYPE(MotionFrame, frames);
-INHABIT_DDS_TYPE(CancelRequest, cancel);
-INHABIT_DDS_TYPE(ReplayRequest, replay);
-INHABIT_DDS_TYPE(Heartbeat, heartbeat);
+INHABIT_DDS_TYPE(SceneLoadRequest, scene_load, 8 << 10);
+INHABIT_DDS_TYPE(SceneInfo, scene_info, 64 << 10);
+INHABIT_DDS_TYPE(SynthesisRequest, synthesis, 64 << 10);
+INHABIT_DDS_TYPE(Status, status, 16 << 10);
+INHABIT_DDS_TYPE(SkeletonDescription, skeleton, 64 << 10);
+INHABIT_DDS_TYPE(MotionFrame, frames, 16 << 10);
+INHABIT_DDS_TYPE(CancelRequest, cancel, 8 << 10);
+INHABIT_DDS_TYPE(ReplayRequest, replay, 8 << 10);
+INHABIT_DDS_TYPE(Heartbeat, heartbeat, 64 << 10);
 #undef INHABIT_DDS_TYPE
+
+void note_dropped(Channel c, const std::string& peer, const std::string& why);
+
+namespace detail {
+/// Whether the last SafeType::deserialize on this thread refused its sample. Fast DDS 2.9 skips a
+/// refused sample itself; older releases hand it to take() as valid, so readers check this too.
+bool& last_refused();
+/// Checks the 4-byte encapsulation header: plain CDR (XCDR1), either byte order. Empty: fine.
+std::string check_encapsulation(const unsigned char* data, std::uint32_t length, std::uint32_t cap);
+/// The participant key of the writer of the sample whose payload Fast DDS is deserializing (it
+/// passes the payload member of the reader's cache change). Only for payloads from Fast DDS.
+std::string sender_of(const eprosima::fastrtps::rtps::SerializedPayload_t* payload);
+} // namespace detail
+
+/// A topic type whose reading cannot fail loudly: a sample larger than the type's cap, with an
+/// encapsulation other than plain CDR (an XCDR2 peer), or that Fast CDR cannot read (truncated, a
+/// boolean byte other than 0/1, lengths past the end) is refused, counted and reported with its
+/// sender (note_dropped); no exception leaves it.
+template <class T> class SafeType : public TypeOf<T>::PubSub {
+public:
+    using Base = typename TypeOf<T>::PubSub;
+    SafeType() { this->m_typeSize = cap(); }
+    /// The largest serialized sample (encapsulation included) a reader accepts.
+    static std::uint32_t cap()
+    {
+        const auto bound = static_cast<std::uint32_t>(T::getMaxCdrSerializedSize()) + 4;
+        return std::max(bound, TypeOf<T>::min_cap);
+    }
+    /// Fast DDS's entry point (payloads from a reader's history).
+    bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override
+    {
+        const std::string why = read(payload, data);
+        detail::last_refused() = !why.empty();
+        if (why.empty()) {
+            return true;
+        }
+        note_dropped(TypeOf<T>::channel, detail::sender_of(payload), why);
+        return false;
+    }
+    /// Reads a payload into `data` (a T); why it was refused, or empty.
+    std::string read(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data)
+    {
+        std::string error = detail::check_encapsulation(payload->data, payload->length, cap());
+        if (!error.empty()) {
+            return error;
+        }
+        try {
+            if (Base::deserialize(payload, data)) {
+                return {};
+            }
+            error = "truncated: a length or field runs past the end of the sample";
+        } catch (const std::exception& e) { // Fast CDR's BadParamException, bad_alloc, ...
+            error = e.what();
+        }
+        return error.empty() ? "unreadable sample" : error;
+    }
+};
+
+/// Samples readers refused, by topic; the first refusal from each peer on each topic is reported
+/// (set_drop_reporter), later ones are counted and summed up at most every 10 s.
+struct DropCounts {
+    std::uint64_t total = 0;
+    std::map<std::string, std::uint64_t> by_topic;
+};
+DropCounts dropped_samples();
+/// Where refusals are reported (default: one line on stderr). Thread-safe.
+void set_drop_reporter(std::function<void(const std::string& line)> report);
+
+/// An id or a name from the wire, fit for a log line: at most `max` characters, control and
+/// non-ASCII bytes escaped (\xNN), so a hostile id cannot flood the log or forge lines.
+std::string printable(std::string_view s, std::size_t max = 80);
 
 /// Tracks a writer's matched readers (discovery is asynchronous: wait before relying on it).
 class MatchCounter : public fdds::DataWriterListener {
@@ -151,12 +229,24 @@ public:
     explicit ReaderListener(Callback cb) : cb_(std::move(cb)) {}
     void on_data_available(fdds::DataReader* reader) override
     {
-        T sample;
         fdds::SampleInfo info;
-        // Samples that fail to deserialize (truncated, malformed) never reach take: Fast DDS drops them.
-        while (reader->take_next_sample(&sample, &info) == ReturnCode::RETCODE_OK) {
-            if (info.valid_data) {
+        for (;;) {
+            T sample; // fresh each time: a refused sample may have been half read into it
+            detail::last_refused() = false;
+            if (reader->take_next_sample(&sample, &info) != ReturnCode::RETCODE_OK) {
+                return;
+            }
+            if (detail::last_refused()) { // reported by SafeType already
+                continue;
+            }
+            if (!info.valid_data) {
+                continue;
+            }
+            try { // an exception must not leave a Fast DDS thread: it would end the process
                 cb_(sample, info);
+            } catch (const std::exception& e) {
+                note_dropped(TypeOf<T>::channel, sender_key(info),
+                             std::string("handler failed: ") + e.what());
             }
         }
     }
@@ -184,9 +274,12 @@ private:
 /// A domain participant with one publisher and one subscriber; deletes everything it made.
 class Participant {
 public:
-    /// Uses the default participant profile (FASTRTPS_DEFAULT_PROFILES_FILE selects the
-    /// transports: docker/fastdds-shm.xml or docker/fastdds-udp.xml). Throws DdsError.
-    Participant(int domain, const std::string& name, Naming naming = {});
+    /// Uses the default participant profile when FASTRTPS_DEFAULT_PROFILES_FILE names one
+    /// (docker/fastdds-shm.xml, docker/fastdds-udp.xml); without it, UDPv4 only. Throws DdsError.
+    /// `on_peer_left` (optional) runs on a Fast DDS thread with the participant key of every peer
+    /// that leaves the domain or whose lease expires (killed: after ~4 s).
+    Participant(int domain, const std::string& name, Naming naming = {},
+                std::function<void(const std::string& peer)> on_peer_left = {});
     ~Participant();
     Participant(const Participant&) = delete;
     Participant& operator=(const Participant&) = delete;
@@ -196,7 +289,7 @@ public:
         Writer<T> w;
         w.listener_ = std::make_shared<MatchCounter>();
         constexpr Channel c = TypeOf<T>::channel;
-        w.writer_ = create_writer(c, fdds::TypeSupport(new typename TypeOf<T>::PubSub()), w.listener_.get());
+        w.writer_ = create_writer(c, fdds::TypeSupport(new SafeType<T>()), w.listener_.get());
         keep(w.listener_);
         return w;
     }
@@ -206,7 +299,7 @@ public:
         Reader<T> r;
         r.listener_ = std::make_shared<ReaderListener<T>>(std::move(cb));
         constexpr Channel c = TypeOf<T>::channel;
-        r.reader_ = create_reader(c, fdds::TypeSupport(new typename TypeOf<T>::PubSub()), r.listener_.get());
+        r.reader_ = create_reader(c, fdds::TypeSupport(new SafeType<T>()), r.listener_.get());
         keep(r.listener_);
         return r;
     }
@@ -221,6 +314,7 @@ private:
     void close();
 
     Naming naming_;
+    std::unique_ptr<fdds::DomainParticipantListener> peer_listener_; // outlives participant_
     fdds::DomainParticipant* participant_ = nullptr;
     fdds::Publisher* publisher_ = nullptr;
     fdds::Subscriber* subscriber_ = nullptr;

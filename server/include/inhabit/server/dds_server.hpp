@@ -47,14 +47,15 @@ private:
     DdsServerOptions options_;
     std::string server_id_;
     std::chrono::steady_clock::time_point started_;
+    // Before the participant: its discovery callback (a requester leaving) takes them.
+    std::shared_mutex service_mutex_;
+    Service* service_ = nullptr;
     dds::Participant participant_;
     dds::Writer<msg::Status> status_;
     dds::Writer<msg::SkeletonDescription> skeleton_;
     dds::Writer<msg::MotionFrame> frames_;
     dds::Writer<msg::SceneInfo> scene_info_;
     dds::Writer<msg::Heartbeat> heartbeat_;
-    std::shared_mutex service_mutex_;
-    Service* service_ = nullptr;
     std::atomic<bool> listening_{false};
     std::uint64_t beat_ = 0;
     std::atomic<std::uint64_t> frames_published_{0};

@@ -15,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -65,8 +66,10 @@ public:
     /// Loads the scene once (concurrent callers wait for the same load); failures are not
     /// remembered, so a fixed file can be loaded by the next request.
     SceneLookup get(const std::string& scene_id);
-    /// The manifests (.json) under the root. Single-file rooms (.glb, .gltf, .obj, .ply, .fbx) can be
-    /// named too but are not listed: such files are usually object meshes of a manifest.
+    /// The manifests (.json) under the root, as they are named there (at most
+    /// msg::MAX_SCENES_LISTED; rescanned at most every 10 s). Single-file rooms (.glb, .gltf, .obj,
+    /// .ply, .fbx) can be named too but are not listed: such files are usually object meshes of a
+    /// manifest.
     std::vector<std::string> available() const;
     std::size_t loaded() const;
     /// The ids of the scenes in memory (loaded and ready).
@@ -78,6 +81,9 @@ private:
     RegistryOptions options_;
     mutable std::mutex mutex_;
     std::map<std::string, std::shared_future<std::shared_ptr<const LoadedScene>>> scenes_;
+    mutable std::mutex listing_mutex_;
+    mutable std::vector<std::string> listing_;
+    mutable std::optional<std::chrono::steady_clock::time_point> listed_at_;
 };
 
 /// The SceneInfo reply for a loaded scene.

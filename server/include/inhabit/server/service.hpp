@@ -40,10 +40,10 @@ public:
 };
 
 struct ServiceOptions {
-    int workers = 2;                   ///< requests synthesized at once
-    std::size_t queue_capacity = 64;   ///< waiting requests beyond this are answered BUSY
-    std::size_t keep_results = 32;     ///< finished requests kept for replay (oldest dropped first)
-    std::size_t keep_frames = 400'000; ///< … and at most this many frames across them (~0.5 GB with markers)
+    int workers = 2;                    ///< requests synthesized at once
+    std::size_t queue_capacity = 64;    ///< waiting requests beyond this are answered BUSY
+    std::size_t keep_results = 32;      ///< finished requests kept for replay (oldest dropped first)
+    std::size_t keep_bytes = 512 << 20; ///< … and at most this much memory across them
     RequestLimits limits;
     std::chrono::milliseconds await_peer{5000}; // discovery on a loaded 2-core machine can take seconds
 };
@@ -61,15 +61,22 @@ public:
     Service(const Service&) = delete;
     Service& operator=(const Service&) = delete;
 
-    /// Checks the request, then queues it (status QUEUED) or fails it at once. `peer` identifies
-    /// the sender for ServiceOutput::await_peer (may be empty).
+    /// Checks the request, then queues it (status QUEUED) or fails it at once. `peer` is the
+    /// sender's participant key: the request's owner (Status.owner), the one ServiceOutput::await_peer
+    /// waits for, and the only one (with the request's cancel_key) that may cancel it. A request
+    /// whose id is queued or running already is refused to its sender alone.
     void submit(const msg::SynthesisRequest& request, const std::string& peer = {});
     /// Answers with a SceneInfo, loading the scene in the background if it is not in memory.
     void load_scene(const msg::SceneLoadRequest& request);
-    /// Cancels a queued or running request (status CANCELLED).
-    void cancel(const msg::CancelRequest& request);
-    /// Publishes a finished request's skeleton, frames and final status again.
+    /// Cancels a queued or running request of `peer`'s (status CANCELLED); anyone else is answered
+    /// NOT_OWNER, in a status addressed to them that leaves the request alone.
+    void cancel(const msg::CancelRequest& request, const std::string& peer = {});
+    /// Publishes a finished request's skeleton, frames and final status again, under the replay's
+    /// own reply_id; errors go to the asker only.
     void replay(const msg::ReplayRequest& request, const std::string& peer = {});
+    /// A participant left the domain (or its lease expired): its requests that were not sent with
+    /// `detach` are cancelled.
+    void requester_left(const std::string& peer);
     /// Loads scenes before any request names them; returns the ones that failed, with why.
     std::vector<std::string> preload(const std::vector<std::string>& scene_ids);
 
@@ -90,7 +97,10 @@ private:
     void aux_loop();
     void run(Job& job);
     void post_aux(std::function<void()> f);
-    void reject(const msg::SynthesisRequest& r, const Rejection& why);
+    void reject(const msg::SynthesisRequest& r, const Rejection& why, const std::string& to);
+    /// Stops a queued or running job; true when it was queued (now removed; the caller publishes
+    /// its CANCELLED status). Under mutex_.
+    bool stop_locked(const std::shared_ptr<Job>& job, std::string reason);
     void keep_result(std::shared_ptr<const Result> result);
 
     SceneRegistry& scenes_;
@@ -104,7 +114,7 @@ private:
     std::map<std::string, std::shared_ptr<Job>> active_; // queued or running, by request id
     std::deque<std::function<void()>> aux_queue_;        // scene loads, replays
     std::deque<std::shared_ptr<const Result>> results_;
-    std::size_t result_frames_ = 0;
+    std::size_t result_bytes_ = 0;
     ServiceCounts counts_;
     bool accepting_ = true, stopping_ = false;
     std::vector<std::thread> workers_;

@@ -22,7 +22,17 @@ struct RequestLimits {
     std::uint32_t max_root_samples = 1024, max_children = 256, max_keep = 64, max_primitives = 2400;
     double max_wait_seconds = 600.0;
     double max_start_snap = 0.5; ///< [m] the start may be this far from the walkable floor
+    /// Frames one request may make: 20 min of motion at 40 fps. Chosen so the largest accepted
+    /// request streams completely to a live subscriber (the frames topic holds 8,192 unacknowledged
+    /// frames and waits for slow readers) and its replay fits the server's store.
+    std::uint32_t max_frames = 48'000;
+    /// [m] points (the start, walk_to goals) may lie this far outside the scene's bounds; further
+    /// out they are refused before any path query.
+    double scene_margin = 2.0;
 };
+
+/// [m] no coordinate of a request may be larger: scenes are rooms and buildings.
+inline constexpr double kMaxCoordinate = 1e4;
 
 std::optional<Rejection> validate_request(const msg::SynthesisRequest& r, const RequestLimits& limits = {});
 std::optional<Rejection> validate_in_scene(const msg::SynthesisRequest& r, const LoadedScene& scene,
