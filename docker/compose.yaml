@@ -13,12 +13,24 @@ services:
     command: ["inhabitd", "--config", "/opt/inhabit/etc/inhabitd.toml"]
     environment:
       FASTRTPS_DEFAULT_PROFILES_FILE: /opt/inhabit/etc/fastdds-udp.xml
+    volumes:
+      - inhabit-cache:/var/cache/inhabit # navmeshes and SDFs survive restarts
+    healthcheck:
+      test: ["CMD", "inhabit", "--timeout", "5", "status"]
+      interval: 10s
+      timeout: 10s
+      start_period: 60s
+      retries: 3
     stop_signal: SIGTERM
     stop_grace_period: 20s
 
   client:
     image: inhabit:latest
-    depends_on: [inhabitd]
+    depends_on:
+      inhabitd:
+        condition: service_healthy
+    # Writes into the host's ./out bind mount, which the image's unprivileged user cannot.
+    user: root
     command:
       - inhabit
       - --timeout
@@ -56,3 +68,6 @@ services:
     image: inhabit:latest
     profiles: [demo]
     command: ["inhabit-demo", "--no-service"]
+
+volumes:
+  inhabit-cache:
