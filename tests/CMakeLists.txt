@@ -12,7 +12,7 @@ function(inhabit_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
 endfunction()
 
-inhabit_test(idl_test SOURCES idl/heartbeat_test.cpp idl/service_test.cpp DEPS inhabit_idl LABELS idl)
+inhabit_test(idl_test SOURCES idl/heartbeat_test.cpp idl/service_test.cpp idl/safe_type_test.cpp DEPS inhabit_dds LABELS idl)
 inhabit_test(geometry_test SOURCES geometry/navmesh_test.cpp geometry/procedural_test.cpp geometry/scene_io_test.cpp geometry/sdf_test.cpp geometry/navmesh_cache_test.cpp geometry/affordance_test.cpp DEPS inhabit_geometry LABELS geometry)
 inhabit_test(motion_test SOURCES motion/body_test.cpp motion/bvh_test.cpp motion/dataset_test.cpp motion/primitives_test.cpp motion/locomotion_test.cpp motion/gltf_test.cpp motion/goal_body_test.cpp motion/interaction_test.cpp motion/sequence_test.cpp DEPS inhabit_motion assimp::assimp LABELS motion)
 inhabit_test(repo_test SOURCES repo/repo_test.cpp LABELS repo)

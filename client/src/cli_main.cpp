@@ -324,9 +324,14 @@ int main(int argc, char** argv)
     app.add_option("--domain", co.domain, "DDS domain id")->capture_default_str();
     app.add_flag("--ros2", co.ros2, "the server uses ROS 2 naming (--ros2)");
     app.add_option("--client-id", co.client_id, "name sent with requests (default host:pid)");
-    app.add_option("--timeout", timeout_s, "seconds to wait for a server (and for a lost one)")
+    app.add_option("--timeout", timeout_s, "seconds to wait for a server to answer")
         ->capture_default_str()
         ->check(finite_in(0.1, 86400));
+    double server_timeout_s = 6;
+    app.add_option("--server-timeout", server_timeout_s,
+                   "seconds without a heartbeat after which a request's server counts as lost")
+        ->capture_default_str()
+        ->check(finite_in(1, 86400));
 
     auto* scenes = app.add_subcommand("scenes", "list the server's scenes");
 
@@ -393,7 +398,12 @@ int main(int argc, char** argv)
     cancel->add_option("request", cancel_id, "request id")->required();
     cancel->add_option("--key", cancel_key, "the cancel key `synth --detach` printed");
 
-    CLI11_PARSE(app, argc, argv);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int code = app.exit(e); // prints the help, or the error
+        return code == 0 ? 0 : kExitBadInput;
+    }
     try {
         // The request is built, and bad input refused, before joining the domain.
         if (*synth) {
@@ -434,6 +444,7 @@ int main(int argc, char** argv)
         }
         const auto timeout = std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
         co.ack_timeout = std::max(co.ack_timeout, timeout);
+        co.server_timeout = std::chrono::milliseconds(static_cast<long>(server_timeout_s * 1000));
         ic::Client client(co);
         if (!client.wait_for_server(timeout)) {
             throw Failure(

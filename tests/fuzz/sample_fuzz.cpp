@@ -18,7 +18,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace msg = inhabit::msg;
@@ -140,8 +142,24 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 }
 
 #ifndef INHABIT_LIBFUZZER
+// inhabit-fuzz-TYPE [N]: replay the corpus with N random inputs; --seeds DIR: write the well-formed
+// samples into DIR as a starting corpus for the libFuzzer build.
 int main(int argc, char** argv)
 {
+    if (argc == 3 && std::string(argv[1]) == "--seeds") {
+        int n = 0;
+        for (int variant = 0; variant < 4; ++variant) {
+            for (const auto order :
+                 {eprosima::fastcdr::Cdr::BIG_ENDIANNESS, eprosima::fastcdr::Cdr::LITTLE_ENDIANNESS}) {
+                const auto bytes = serialize(example<Type>(variant), order);
+                std::ofstream(std::string(argv[2]) + "/seed-" + std::to_string(n++), std::ios::binary)
+                    .write(reinterpret_cast<const char*>(bytes.data()),
+                           static_cast<std::streamsize>(bytes.size()));
+            }
+        }
+        std::printf("wrote %d seeds to %s\n", n, argv[2]);
+        return 0;
+    }
     const int random_inputs = argc > 1 ? std::atoi(argv[1]) : 2000;
     std::mt19937_64 rng(2026);
     long done = 0;

@@ -240,10 +240,12 @@ TEST(Reliability, AClientWhoseServerDiesGetsAFailedStatus)
     ASSERT_TRUE(client.wait_for_server(20s));
     Stream s;
     auto done = client.synthesize(long_request(), s.handlers());
-    auto args = std::vector<std::string>{"--timeout",        "20",       "synth",           "--scene",
-                                         "living_room.json", "--start",  "3,0.4",           "--task",
-                                         "walk_to:5.5,4.5",  "--task",   "walk_to:0.6,4.5", "--task",
-                                         "walk_to:3,0.4",    "--budget", "64,12,4,0",       "--quiet"};
+    // Like the library client: lost after 3 s without a heartbeat.
+    const std::vector<std::string> args{"--timeout",       "20",      "--server-timeout", "3",
+                                        "synth",           "--scene", "living_room.json", "--start",
+                                        "3,0.4",           "--task",  "walk_to:5.5,4.5",  "--task",
+                                        "walk_to:0.6,4.5", "--task",  "walk_to:3,0.4",    "--budget",
+                                        "64,12,4,0",       "--quiet"};
     Process follower = cli(d, args, "abandoned-cli.log");
     const auto deadline = std::chrono::steady_clock::now() + 60s;
     while (s.size() < 10 && std::chrono::steady_clock::now() < deadline) {
@@ -379,8 +381,7 @@ TEST(Reliability, TheCliRefusesNumbersTheServerWould)
         Process p = cli(d, args, "numbers-" + std::to_string(i++) + ".log");
         const auto code = p.wait(20s);
         ASSERT_TRUE(code);
-        EXPECT_NE(*code, 0) << c.front() << " " << c.back();
-        EXPECT_NE(*code, 3) << c.front() << " " << c.back() << ": got as far as looking for a server\n"
+        EXPECT_EQ(*code, 2) << c.front() << " " << c.back() << " (3: it got as far as looking for a server)\n"
                             << p.output();
     }
 }
