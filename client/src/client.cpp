@@ -318,7 +318,12 @@ struct Client::Impl {
                 s.server_id(w.server_id);
                 s.owner(my_key);
                 w.gave_up = true;
-                deliver_status(w, s);
+                try { // a handler's exception must not end this thread (and the process with it)
+                    deliver_status(w, s);
+                } catch (const std::exception& e) {
+                    dds::note_dropped(dds::Channel::status, my_key,
+                                      std::string("handler failed: ") + e.what());
+                }
                 settle(w, true);
             }
             erase_settled(true); // final statuses whose frames never came
