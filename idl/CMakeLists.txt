@@ -29,6 +29,10 @@ add_library(inhabit::inhabit_idl ALIAS inhabit_idl)
 target_include_directories(inhabit_idl SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(inhabit_idl PUBLIC fastrtps fastcdr)
 set_target_properties(inhabit_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(INHABIT_FUZZ)
+  # The readers' code the topic fuzz targets drive: coverage-instrumented so libFuzzer can steer into it.
+  target_compile_options(inhabit_idl PRIVATE -fsanitize=fuzzer-no-link)
+endif()
 
 # The DDS wiring both sides share (topics, type names, QoS, RAII wrappers): code we own, so it is a
 # separate library with our warnings.
