@@ -64,6 +64,20 @@ struct Client::Impl {
         std::chrono::steady_clock::time_point created = std::chrono::steady_clock::now();
     };
 
+    // A FAILED status the client gives itself (nothing from a server could answer).
+    msg::Status local_failure(const std::string& request_id, msg::ErrorCode code, std::string message) const
+    {
+        msg::Status s;
+        s.api_version(msg::CURRENT_API);
+        s.request_id(request_id);
+        s.client_id(id);
+        s.state(msg::FAILED);
+        s.error(code);
+        s.message(std::move(message));
+        s.owner(my_key);
+        return s;
+    }
+
     // A watcher holds at most this many frames back (a skeleton that never comes).
     static constexpr std::size_t kMaxHeld = 1 << 15;
 
@@ -307,16 +321,9 @@ struct Client::Impl {
                 if (why.empty()) {
                     continue;
                 }
-                msg::Status s;
-                s.api_version(msg::CURRENT_API);
-                s.request_id(w.request_id);
-                s.client_id(id);
-                s.state(msg::FAILED);
-                s.error(msg::SERVER_LOST);
-                s.message(why);
+                msg::Status s = local_failure(w.request_id, msg::SERVER_LOST, why);
                 s.frames(w.frames_seen);
                 s.server_id(w.server_id);
-                s.owner(my_key);
                 w.gave_up = true;
                 try { // a handler's exception must not end this thread (and the process with it)
                     deliver_status(w, s);
@@ -489,15 +496,7 @@ std::future<msg::Status> Client::synthesize(msg::SynthesisRequest request, Handl
     // What no server would take is refused here, with the reason (a sample over the type's cap would
     // be dropped by every server's transport, unanswered).
     if (const std::string why = too_large(request); !why.empty()) {
-        msg::Status s;
-        s.api_version(msg::CURRENT_API);
-        s.request_id(request.request_id());
-        s.client_id(impl_->id);
-        s.state(msg::FAILED);
-        s.error(msg::BAD_REQUEST);
-        s.message(why);
-        s.owner(impl_->my_key);
-        w.done->set_value(s);
+        w.done->set_value(impl_->local_failure(request.request_id(), msg::BAD_REQUEST, why));
         return f;
     }
     {
@@ -505,15 +504,10 @@ std::future<msg::Status> Client::synthesize(msg::SynthesisRequest request, Handl
         const std::lock_guard lock(impl_->mutex);
         for (const auto& [key, other] : impl_->watchers) {
             if (other.kind == Impl::Kind::own && other.request_id == request.request_id() && other.done) {
-                msg::Status s;
-                s.api_version(msg::CURRENT_API);
-                s.request_id(request.request_id());
-                s.state(msg::FAILED);
-                s.error(msg::BAD_REQUEST);
-                s.message("request id '" + dds::printable(request.request_id()) +
-                          "' is already in flight from this client; give every request its own id");
-                s.owner(impl_->my_key);
-                w.done->set_value(s);
+                w.done->set_value(impl_->local_failure(
+                    request.request_id(), msg::BAD_REQUEST,
+                    "request id '" + dds::printable(request.request_id()) +
+                        "' is already in flight from this client; give every request its own id"));
                 return f;
             }
         }

@@ -165,7 +165,7 @@ namespace {
 
 struct DropLog {
     std::mutex mutex;
-    DropCounts counts;
+    std::map<std::string, std::uint64_t> by_topic;          // every refusal
     std::set<std::pair<std::string, std::string>> reported; // (topic, peer)
     std::map<std::string, std::uint64_t> unreported;        // by topic, since the last summary
     std::chrono::steady_clock::time_point last_summary{};
@@ -182,13 +182,6 @@ DropLog& drop_log()
 
 } // namespace
 
-DropCounts dropped_samples()
-{
-    DropLog& log = drop_log();
-    const std::lock_guard lock(log.mutex);
-    return log.counts;
-}
-
 void set_drop_reporter(std::function<void(const std::string& line)> report)
 {
     DropLog& log = drop_log();
@@ -204,8 +197,7 @@ void note_dropped(Channel c, const std::string& peer, const std::string& why)
     std::function<void(const std::string&)> report;
     {
         const std::lock_guard lock(log.mutex);
-        ++log.counts.total;
-        ++log.counts.by_topic[topic];
+        ++log.by_topic[topic];
         // One line per peer and topic; the set is bounded so that a flood of fake peers cannot grow it.
         if (log.reported.size() < 4096 && log.reported.emplace(topic, peer).second) {
             lines.push_back("dropped a sample on " + topic + " from peer " + peer + ": " +
@@ -218,7 +210,7 @@ void note_dropped(Channel c, const std::string& peer, const std::string& why)
         if (!log.unreported.empty() && now - log.last_summary >= std::chrono::seconds(10)) {
             for (const auto& [t, n] : log.unreported) {
                 lines.push_back("dropped " + std::to_string(n) + " more unreadable samples on " + t + " (" +
-                                std::to_string(log.counts.by_topic[t]) + " in all)");
+                                std::to_string(log.by_topic[t]) + " in all)");
             }
             log.unreported.clear();
             log.last_summary = now;

@@ -22,7 +22,6 @@ struct Service::Result {
     msg::SkeletonDescription skeleton;
     std::vector<msg::MotionFrame> frames;
     msg::Status status;
-    std::string owner;
     std::size_t bytes = 0;
 };
 
@@ -255,7 +254,7 @@ void Service::run(Job& job)
                 final_status.message(fmt::format("the motion ran past {} frames ({:.0f} s), the most one "
                                                  "request may make; split the tasks into several requests",
                                                  options_.limits.max_frames,
-                                                 options_.limits.max_frames / 40.0));
+                                                 options_.limits.max_frames / synthesizer_.fps()));
                 final_status.frames(rec.frames());
             }
             spdlog::info("request '{}' {}: {} frames ({:.1f} s of motion) in {:.2f} s — {}",
@@ -299,7 +298,6 @@ void Service::run(Job& job)
     }
     if (result) {
         result->status = final_status;
-        result->owner = job.peer;
         keep_result(std::move(result));
     }
 }
@@ -367,9 +365,8 @@ void Service::load_scene(const msg::SceneLoadRequest& r)
         info.error(std::move(m));
         out_.scene_info(info);
     };
-    if (r.api_version() != msg::CURRENT_API) {
-        fail(fmt::format("api_version {}: this server speaks version {}; update the client", r.api_version(),
-                         msg::CURRENT_API));
+    if (const auto why = api_mismatch(r.api_version())) {
+        fail(why->message);
         return;
     }
     {
@@ -475,7 +472,7 @@ void Service::cancel(const msg::CancelRequest& c, const std::string& peer)
                  was_queued ? "queued" : "running");
     if (was_queued) {
         msg::Status s = status_of(job->request, msg::CANCELLED, job->peer);
-        s.message(fmt::format("cancelled by '{}' while queued", dds::printable(c.client_id())));
+        s.message(job->cancel_reason);
         out_.status(s);
     }
 }
@@ -516,13 +513,8 @@ void Service::replay(const msg::ReplayRequest& r, const std::string& peer)
     msg::SynthesisRequest who; // the replay's own stream: nothing goes out under the original id
     who.request_id(r.reply_id());
     who.client_id(r.client_id());
-    if (r.api_version() != msg::CURRENT_API) {
-        reject(who,
-               {msg::BAD_REQUEST,
-                fmt::format("api_version {}: this server speaks version {}; update the client",
-                            r.api_version(), msg::CURRENT_API),
-                std::nullopt},
-               peer);
+    if (const auto why = api_mismatch(r.api_version())) {
+        reject(who, *why, peer);
         return;
     }
     if (r.reply_id().empty() || r.reply_id().size() > msg::MAX_ID_LENGTH || r.reply_id() == r.request_id()) {

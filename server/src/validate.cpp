@@ -41,11 +41,19 @@ std::string object_list(const geometry::Scene& s)
 
 } // namespace
 
+std::optional<Rejection> api_mismatch(std::uint16_t api_version)
+{
+    if (api_version == msg::CURRENT_API) {
+        return std::nullopt;
+    }
+    return bad(fmt::format("api_version {}: this server speaks version {}; update the client", api_version,
+                           msg::CURRENT_API));
+}
+
 std::optional<Rejection> validate_request(const msg::SynthesisRequest& r, const RequestLimits& lim)
 {
-    if (r.api_version() != msg::CURRENT_API) {
-        return bad(fmt::format("api_version {}: this server speaks version {}; update the client",
-                               r.api_version(), msg::CURRENT_API));
+    if (auto why = api_mismatch(r.api_version())) {
+        return why;
     }
     for (const auto& [what, id] : {std::pair{"request_id", &r.request_id()},
                                    {"client_id", &r.client_id()},

@@ -17,6 +17,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "process.hpp"
@@ -79,6 +80,15 @@ struct Stream {
     {
         const std::lock_guard lock(m);
         return frames.size();
+    }
+    /// Waits (≤ 60 s) until `n` frames are in; the number that are.
+    std::size_t wait_for(std::size_t n)
+    {
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+        while (size() < n && std::chrono::steady_clock::now() < deadline) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+        return size();
     }
 };
 

@@ -141,11 +141,7 @@ TEST(Reliability, OthersCannotDisturbARequest)
     auto r = long_request();
     r.request_id("mine");
     auto done = owner->synthesize(r, s.handlers());
-    const auto deadline = std::chrono::steady_clock::now() + 60s;
-    while (s.size() < 20 && std::chrono::steady_clock::now() < deadline) {
-        std::this_thread::sleep_for(10ms);
-    }
-    ASSERT_GE(s.size(), 20u);
+    ASSERT_GE(s.wait_for(20), 20u);
 
     Process replay = cli(d, {"watch", "mine", "--replay", "--quiet"}, "replay-running.log");
     EXPECT_EQ(replay.wait(30s), 1) << replay.output();
@@ -188,11 +184,7 @@ TEST(Reliability, ARequestEndsWithItsClientUnlessDetached)
     auto args = walks;
     args.insert(args.begin(), {"synth", "--id", "orphan"});
     Process requester = cli(d, args, "orphan.log");
-    const auto deadline = std::chrono::steady_clock::now() + 60s;
-    while (orphan.size() < 10 && std::chrono::steady_clock::now() < deadline) {
-        std::this_thread::sleep_for(10ms);
-    }
-    ASSERT_GE(orphan.size(), 10u) << requester.output();
+    ASSERT_GE(orphan.wait_for(10), 10u) << requester.output();
     requester.kill(SIGKILL);
     std::optional<msg::Status> end;
     for (int i = 0; i < 300 && !end; ++i) { // the lease of a killed participant is 4 s
@@ -247,11 +239,7 @@ TEST(Reliability, AClientWhoseServerDiesGetsAFailedStatus)
                                         "walk_to:0.6,4.5", "--task",  "walk_to:3,0.4",    "--budget",
                                         "64,12,4,0",       "--quiet"};
     Process follower = cli(d, args, "abandoned-cli.log");
-    const auto deadline = std::chrono::steady_clock::now() + 60s;
-    while (s.size() < 10 && std::chrono::steady_clock::now() < deadline) {
-        std::this_thread::sleep_for(10ms);
-    }
-    ASSERT_GE(s.size(), 10u);
+    ASSERT_GE(s.wait_for(10), 10u);
     ASSERT_TRUE(follower.wait_for_output("request ", 30s)) << follower.output();
     std::this_thread::sleep_for(1s); // its request is running too
     server->process->kill(SIGKILL);
@@ -417,10 +405,7 @@ TEST(Reliability, AKilledCliDoesNotBlockTheNextOne)
         ASSERT_TRUE(watcher.wait_for_output("watching", 30s)) << watcher.output();
         Stream s;
         auto done = client->synthesize(r, s.handlers());
-        const auto deadline = std::chrono::steady_clock::now() + 60s;
-        while (s.size() < 40 && std::chrono::steady_clock::now() < deadline) {
-            std::this_thread::sleep_for(10ms);
-        }
+        s.wait_for(40);
         watcher.kill(SIGKILL);
         watcher.wait(10s);
         Process next = cli(d, {"--timeout", "20", "status"}, "after-kill-" + std::to_string(round) + ".log");

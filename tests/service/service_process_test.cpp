@@ -255,11 +255,7 @@ TEST(Service, CancelsARunningRequest)
     r.request_id("to-cancel");
     Stream s;
     auto done = client->synthesize(r, s.handlers());
-    const auto deadline = std::chrono::steady_clock::now() + 60s;
-    while (s.size() < 20 && std::chrono::steady_clock::now() < deadline) {
-        std::this_thread::sleep_for(10ms);
-    }
-    ASSERT_GE(s.size(), 20u);
+    ASSERT_GE(s.wait_for(20), 20u);
     auto answer = client->cancel("to-cancel"); // the owner's cancel
     const msg::Status st = final_status(done, 30s);
     EXPECT_EQ(st.state(), msg::CANCELLED) << st.message();
@@ -558,10 +554,7 @@ TEST(Service, ASubscriberKilledMidStreamLeavesTheOthersWhole)
     auto r = long_request();
     r.request_id("kill-one");
     auto done = client->synthesize(r);
-    const auto deadline = std::chrono::steady_clock::now() + 60s;
-    while (survivor.size() < 40 && std::chrono::steady_clock::now() < deadline) {
-        std::this_thread::sleep_for(10ms);
-    }
+    survivor.wait_for(40);
     victim.kill(SIGKILL);
     EXPECT_EQ(victim.wait(10s), -SIGKILL);
     const msg::Status st = final_status(done, 300s);
@@ -579,10 +572,7 @@ TEST(Service, SigtermDuringARequestEndsItWithAStatus)
     auto done = client->synthesize(long_request(), s.handlers());
     auto queued = client->synthesize(long_request()); // 2 workers: this one runs too
     auto third = client->synthesize(long_request());  // … and this one waits
-    const auto deadline = std::chrono::steady_clock::now() + 60s;
-    while (s.size() < 10 && std::chrono::steady_clock::now() < deadline) {
-        std::this_thread::sleep_for(10ms);
-    }
+    s.wait_for(10);
     server.process->kill(SIGTERM);
     for (auto* f : {&done, &queued, &third}) {
         const msg::Status st = final_status(*f, 30s);

@@ -152,14 +152,8 @@ public:
     }
 };
 
-/// Samples readers refused, by topic; the first refusal from each peer on each topic is reported
-/// (set_drop_reporter), later ones are counted and summed up at most every 10 s.
-struct DropCounts {
-    std::uint64_t total = 0;
-    std::map<std::string, std::uint64_t> by_topic;
-};
-DropCounts dropped_samples();
-/// Where refusals are reported (default: one line on stderr). Thread-safe.
+/// Where refusals are reported (default: one line on stderr). The first refusal from each peer on
+/// each topic is reported, later ones are counted and summed up at most every 10 s. Thread-safe.
 void set_drop_reporter(std::function<void(const std::string& line)> report);
 
 /// An id or a name from the wire, fit for a log line: at most `max` characters, control and

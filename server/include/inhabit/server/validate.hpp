@@ -34,6 +34,8 @@ struct RequestLimits {
 /// [m] no coordinate of a request may be larger: scenes are rooms and buildings.
 inline constexpr double kMaxCoordinate = 1e4;
 
+/// Why a message of another protocol version is refused, or nothing for this one.
+std::optional<Rejection> api_mismatch(std::uint16_t api_version);
 std::optional<Rejection> validate_request(const msg::SynthesisRequest& r, const RequestLimits& limits = {});
 std::optional<Rejection> validate_in_scene(const msg::SynthesisRequest& r, const LoadedScene& scene,
                                            const RequestLimits& limits = {});
